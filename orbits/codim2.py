@@ -25,6 +25,7 @@ leaves the region where its orbits exist, and it stops there.
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 from itertools import combinations
 
@@ -142,8 +143,12 @@ def _trace(G, first: palc.Corrected, tangent, limits, settings, tracer: _Tracer,
     marcher = palc.Marcher(G, first.u, tangent, settings.steps)
     bar = progress_bar(settings.progress, settings.max_points, f"{event.kind} in {name}", "pt")
     stop = f"reached max_points = {settings.max_points}"
+    started = time.perf_counter()
     try:
         while len(points) < settings.max_points:
+            if late := settings.out_of_time(started, len(points)):
+                stop = late
+                break
             c = marcher.advance()
             if c is None:
                 stop = f"step fell below ds_min: {marcher.failure}"

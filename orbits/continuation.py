@@ -16,6 +16,7 @@ the new signature and its states the guess; the shooting problem of the new sign
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, replace
 
 import casadi as ca
@@ -49,8 +50,9 @@ class Continuation:
     ``period_limit`` (a multiple of the first period), ``amplitude_limit`` (a fraction of the first
     amplitude) and ``amplitude_growth`` (a multiple of it) end the branch as period → ∞ (homoclinic),
     amplitude → 0, or amplitude → ∞ (in a piecewise-linear system, where an outer zone's linear
-    dynamics loses stability the cycle grows without bound). ``progress``: a
-    bar on a terminal (None: only when stderr is a terminal).
+    dynamics loses stability the cycle grows without bound). ``time_limit`` (s, per direction) ends a
+    branch that takes longer, with that reason in its stops. ``progress``: a bar on a terminal (None:
+    only when stderr is a terminal).
     """
 
     ds: float = 0.02
@@ -67,6 +69,7 @@ class Continuation:
     period_limit: float = 50.0
     amplitude_limit: float = 1e-3
     amplitude_growth: float = 1e3
+    time_limit: float | None = None
     progress: bool | None = None
 
     def __post_init__(self):
@@ -75,6 +78,14 @@ class Continuation:
             raise ModelError(f"unknown event kinds {sorted(unknown)}; known: {list(KINDS)}")
         if not (0 < self.ds_min <= self.ds <= self.ds_max):
             raise ModelError("Continuation needs 0 < ds_min <= ds <= ds_max")
+        if self.time_limit is not None and not self.time_limit > 0:
+            raise ModelError(f"Continuation.time_limit must be a positive number of seconds or None, got {self.time_limit}")
+
+    def out_of_time(self, started: float, points: int) -> str | None:
+        """The stop reason once ``time_limit`` seconds have passed since ``started`` (perf_counter), else None."""
+        if self.time_limit is not None and time.perf_counter() - started > self.time_limit:
+            return f"time limit of {self.time_limit:g} s reached after {points} points"
+        return None
 
     @property
     def steps(self) -> palc.Steps:
@@ -320,8 +331,12 @@ class _Run:
         points = [current]
         marcher = palc.Marcher(self.tracer.G, self._u(current), tangent, st.steps)
         bar = progress_bar(st.progress, st.max_points, f"{self.parameter} {'+' if self.direction > 0 else '-'}", "pt")
+        started = time.perf_counter()
         try:
             while len(points) < st.max_points:
+                if late := st.out_of_time(started, len(points)):
+                    self.stop = late
+                    break
                 c = marcher.advance()
                 if c is None:
                     c = self._ipopt_step(current)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import os
 import platform
 import subprocess
 import sys
@@ -88,8 +89,9 @@ def _run(study, out: Path, quick: bool) -> Run:
     log.parent.mkdir(parents=True, exist_ok=True)
     command = [sys.executable, str(script), "--out", str(folder)] + (["--quick"] if quick else [])
     t0 = time.perf_counter()
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", "1")}  # see orbits/__init__
     with open(log, "w") as f:
-        code = subprocess.run(command, stdout=f, stderr=subprocess.STDOUT).returncode
+        code = subprocess.run(command, stdout=f, stderr=subprocess.STDOUT, env=env).returncode
     return Run(study.name, code, time.perf_counter() - t0, quick, str(log))
 
 

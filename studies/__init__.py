@@ -24,9 +24,9 @@ STUDIES = (
     Study("ruderman", "Ruderman — integral action with a Coulomb relay: stick–slip convergence, no limit cycle",
           "ruderman", "summary.md", ("fig4_phase_set1.png", "fig5_x2_set1.png", "fig6_phase_sets2_3.png",
                                      "fig7_x2_sets2_3.png", "fig8_x2_set4.png", "fig8_x2_set4_log.png", "chart_bc.png",
-                                     "chart_roots.png")),
+                                     "chart_roots.png", "fig_fourth_order.png")),
     Study("kollar_stepan", "Kollár & Stépán — balancing through a belt with backlash (continuous time)", "kollar_stepan",
-          "summary.md", ("linear_chart.png", "cycle_P1_D0.2.png", "cycle_P5_D0.5.png", "fig2.png")),
+          "summary.md", ("linear_chart.png", "cycle_P1_D0.2.png", "cycle_P5_D0.5.png", "fig2.png", "smoothed.png")),
     Study("kollar_stepan_sampled", "Kollár & Stépán — sampled-data control: delayed chart and the chaos question",
           "kollar_stepan", "summary_sampled.md", ("delayed_chart.png", "fig3_attractors.png")),
 )

@@ -9,7 +9,8 @@ Sections: (1) the linear stability chart in (P, D): the exact Routh–Hurwitz bo
 eigenvalue grid; (2) the equilibria with backlash and their stability; (3) the symmetric periodic
 orbit (both borders, eqs. 8–9) and the asymmetric one (one border, eq. 10), with multipliers with
 saltation (eq. 11); (4) Fig. 2 re-done: continuation in P and D, the homoclinic birth of the stable
-cycle, the loss of stability of the equilibria, and both curves across the chart.
+cycle, the loss of stability of the equilibria, and both curves across the chart; (5) what the paper
+did instead: smoothed spring characteristics for a sequence of widths (``kollar_stepan_smoothed.py``).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from kollar_stepan_smoothed import claims_smoothed, section_smoothed  # noqa: E402
 from study_tools import finish, study_main  # noqa: E402
 
 import orbits  # noqa: E402
@@ -327,7 +329,8 @@ def section_fig2(out: Path, Ds, bisections: int, scan: int = 6) -> list[str]:
 def sections(out: Path, quick: bool) -> list[str]:
     return (section_linear(out, 40 if quick else 160) + section_equilibria(out) + section_orbits(out)
             + (section_fig2(out, [0.2], 2, scan=3) if quick else
-               section_fig2(out, [0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0], 10)))
+               section_fig2(out, [0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0], 10))
+            + section_smoothed(out, quick))
 
 
 def claims(out: Path) -> list[tuple[str, str, str]]:
@@ -370,7 +373,7 @@ def claims(out: Path) -> list[tuple[str, str, str]]:
          f"{len(asym)} guesses (section 3); the conewise-linear neighbourhood makes such orbits a scale-invariant "
          "family, not isolated cycles",
          "confirmed" if collapsed == len(asym) else "see section 3: an asymmetric orbit was found"),
-    ]
+    ] + claims_smoothed(out)
 
 
 def main(argv: list[str] | None = None) -> Path:

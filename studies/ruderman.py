@@ -9,7 +9,8 @@ S0 and time series of x2 (Figs. 4–8); (2) the closed-form slipping solutions o
 the exact flow, with the misprints found; (3) the stick–slip return map from one entry into S0 to the
 next, its fixed points and contraction, and the number of stick–slip cycles; (4) the request for a
 stick–slip cycle answered by ``find_orbit``, and the reason none exists; (5) charts that classify the
-convergence over (b, c) and over root placements, with the GAS boundary ab = c.
+convergence over (b, c) and over root placements, with the GAS boundary ab = c; (6) the fourth-order
+plant the paper leaves for the future (``ruderman_fourth.py``).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
+from ruderman_fourth import claims_fourth_order, section_fourth_order  # noqa: E402
 from study_tools import finish, study_main  # noqa: E402
 
 import orbits  # noqa: E402
@@ -380,7 +382,7 @@ def section_charts(out: Path, n: int) -> list[str]:
 
 def sections(out: Path, quick: bool) -> list[str]:
     return (section_portraits(out) + section_appendix_b(out) + section_return_map(out) + section_nonexistence(out)
-            + section_charts(out, 8 if quick else 40))
+            + section_charts(out, 8 if quick else 40) + section_fourth_order(out, quick))
 
 
 def claims(out: Path) -> list[tuple[str, str, str]]:
@@ -438,7 +440,7 @@ def claims(out: Path) -> list[tuple[str, str, str]]:
          f"from the roots of s³ + 6.4 s² + 3 s + 4: ω0 = {abs(pair):.4f}, δ = {-pair.real / abs(pair):.4f}",
          "confirmed" if abs(abs(pair) - 0.8125) < 5e-5 and abs(-pair.real / abs(pair) - 0.2338) < 5e-5
          else "slightly off (a rounding of the roots)"),
-    ]
+    ] + claims_fourth_order(out)
 
 
 def main(argv: list[str] | None = None) -> Path:

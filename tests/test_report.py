@@ -20,8 +20,10 @@ from orbits.studies import STUDIES
 
 TABLES = {
     "shen_wang": ("cycles.csv", "fig7.csv", "critical_Ti2.5_K2.csv", "existence_vs_reach.csv", "return_map_check.csv"),
-    "ruderman": ("appendix_b.csv", "return_map.csv", "nonexistence.csv", "stick_slip_sequences.csv", "chart_bc.csv"),
-    "kollar_stepan": ("linear_boundary.csv", "equilibria.csv", "cycles.csv", "asymmetric.csv", "fig2_curves.csv"),
+    "ruderman": ("appendix_b.csv", "return_map.csv", "nonexistence.csv", "stick_slip_sequences.csv", "chart_bc.csv",
+                 "fourth_return_map.csv", "fourth_find_orbit.csv"),
+    "kollar_stepan": ("linear_boundary.csv", "equilibria.csv", "cycles.csv", "asymmetric.csv", "fig2_curves.csv",
+                      "smoothed_cycles.csv", "smoothed_branch.csv"),
     "kollar_stepan_sampled": ("delayed_chart.csv", "delayed_boundary.csv", "critical_delay.csv", "lyapunov.csv"),
 }
 

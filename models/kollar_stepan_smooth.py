@@ -1,0 +1,72 @@
+"""Kollár & Stépán's balancing system with a *smoothed* backlash spring (what the paper's AUTO runs used).
+
+The exact spring, eq. (4), is R_s(Δ) = s (Δ − r0) for Δ ≥ r0, 0 for |Δ| < r0, s (Δ + r0) for Δ ≤ −r0,
+that is R_s = s [(Δ − r0)⁺ − (−Δ − r0)⁺] with u⁺ = max(u, 0). Its smoothing of width w replaces the
+ramp u⁺ by w softplus(u/w), softplus(v) = log(1 + eᵛ):
+
+    R_w(Δ) = s w [softplus((Δ − r0)/w) − softplus((−Δ − r0)/w)].
+
+Why softplus: it is the standard C^∞ (analytic) ramp, its error is uniform, 0 < w softplus(u/w) − u⁺
+≤ w log 2 (largest at the corners u = 0), so R_w → R_s uniformly as w → 0; R_w is odd and strictly
+increasing, R_w' = s [σ((Δ − r0)/w) + σ((−Δ − r0)/w)] with σ the logistic function, so the stiffness
+rises from s through the corners over a width of a few w. Inside the slack zone the belt is not
+quite slack: R_w'(0) = 2 s σ(−r0/w) ≈ 2 s e^{−r0/w}, exponentially small in r0/w, and R_w(Δ) = 0 only
+at Δ = 0, so the segment of equilibria {φ = 0, |Δ| ≤ r0} of the exact model becomes the single
+equilibrium z = 0 (the equations are affine in (φ, R_s) with the exact model's non-singular
+coefficients for P ≠ P0).
+
+softplus is evaluated as max(v, 0) + log1p(e^{−|v|}), which neither overflows nor loses the small
+tail; its CasADi derivative is exactly σ(v) on both sides.
+
+The equations of motion are those of :func:`orbits.models.kollar_stepan.derivation` with R_s → R_w,
+in one non-affine mode ``smooth`` (integrated with CVODES). Periodic orbits are found on the
+Poincaré section φ = 0 crossed upwards: event ``section`` (guard φ, direction +1) with the identity
+transition ``smooth → smooth``, so a simple cycle is the one-segment signature [("smooth", "section")].
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from orbits import HybridSystem
+from orbits.models.kollar_stepan import LAB, _casadi, derivation
+
+SIGNATURE = [("smooth", "section")]
+"""The signature of a cycle that crosses φ = 0 upwards once per period."""
+
+
+def softplus(v):
+    """log(1 + eᵛ) for a CasADi expression, written as max(v, 0) + log1p(e^{−|v|}) (no overflow)."""
+    return ca.fmax(v, 0) + ca.log1p(ca.exp(-ca.fabs(v)))
+
+
+def smoothed_force(Delta, s, r0, width):
+    """R_w(Δ) = s w [softplus((Δ − r0)/w) − softplus((−Δ − r0)/w)] (CasADi or numbers)."""
+    return s * width * (softplus((Delta - r0) / width) - softplus((-Delta - r0) / width))
+
+
+def kollar_stepan_smooth(P: float = 1.0, D: float = 0.2, width: float = 1e-4, name: str = "kollar_stepan_smooth",
+                         **physical) -> HybridSystem:
+    """The balancing system with the smoothed spring R_w (module docstring) of width ``width`` [m].
+
+    State z = (φ, Δ, φ̇, Δ̇); parameters P, D and ``width``; the physical constants are those of
+    :data:`~orbits.models.kollar_stepan.LAB` (overridden by ``physical``), fixed numbers in the
+    expressions. Continuous PD control Q = P φ + D φ̇ (eq. 1). One mode ``smooth``; the event ``section``
+    (φ rising through 0) maps it to itself with no reset.
+    """
+    values = {**LAB, **physical}
+    # Only P, D and the width are parameters: with CVODES flows the parameter sensitivity ∂F/∂p that
+    # continuation needs is taken over all parameters at once, and with more parameters than shooting
+    # equations CasADi takes it by adjoint (backward) integration, which this stiff system (the motor
+    # damping gives an eigenvalue near −2.7e3 s⁻¹) does not survive; three parameters keep it forward.
+    sys = HybridSystem(("phi", "Delta", "dphi", "dDelta"), {"P": P, "D": D, "width": width}, name=name)
+    phi, Delta, dphi, dDelta = sys.states
+    p = sys.params
+    symbols, Delta_dd, phi_dd = derivation()
+    subs = {k: values[k] for k in ("M", "m", "l", "m_m", "r_m", "R_w", "r_w", "g", "K")} | \
+        {"R_s": smoothed_force(Delta, values["s"], values["r0"], p.width), "Q": p.P * phi + p.D * dphi, "phi": phi,
+         "dDelta": dDelta}
+    sys.add_mode("smooth", [dphi, dDelta, _casadi(phi_dd, symbols, subs), _casadi(Delta_dd, symbols, subs)])
+    sys.add_event("section", phi, +1)
+    sys.add_transition("smooth", "section", "smooth")
+    return sys

@@ -1,0 +1,206 @@
+"""Randomised cross-validation: random stable plants of order 2–5 in feedback with a relay, a relay with
+hysteresis, a dead-zone or a saturation (models/lure.py), against an independent SciPy simulation
+(tests/lure_reference.py).
+
+- Where the reference settles onto a cycle, find_orbit from the same start returns that cycle (period
+  to 1e-8 relative, the state at the section to 1e-7), stable, and admissible when the orbits simulator
+  runs it from its own initial state.
+- Where the reference settles to an equilibrium, find_orbit reports no stable cycle.
+- Along random branches every accepted point is periodic and has its signature under the reference.
+
+Seeded; the "ci" profile runs a few dozen systems, ``--hypothesis-profile=long`` several hundred. The
+tally of what happened is printed (``-s``) and written to out/reliability_<test>.json.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+
+import lure_reference as ref
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import orbits
+from orbits.models.lure import Plant, deadzone_loop, relay_hysteresis_loop, relay_loop, saturation_loop
+
+MODES = {"relay": ("minus", "plus"), "deadzone": ("below", "dead", "above"), "saturation": ("low", "linear", "high"),
+         "hysteresis": ("minus", "plus")}
+SECTION_EVENT = {"relay": "up", "deadzone": "up1", "saturation": "up1", "hysteresis": "rise"}
+TALLIES: dict[str, Counter] = {}
+
+
+class Case:
+    """A random loop: plant, element kind and parameters, start state."""
+
+    def __init__(self, num, den, kind: str, params: dict[str, float], x0):
+        self.num, self.den, self.kind, self.params = np.asarray(num), np.asarray(den), kind, dict(params)
+        self.plant = Plant.from_transfer_function(num, den)
+        self.x0 = np.asarray(x0, dtype=float)
+
+    def system(self) -> orbits.HybridSystem:
+        build = {"relay": relay_loop, "hysteresis": relay_hysteresis_loop, "deadzone": deadzone_loop,
+                 "saturation": saturation_loop}[self.kind]
+        return build(self.plant, **self.params)
+
+    def element(self, params: dict[str, float] | None = None) -> ref.Element:
+        """The element from its definition (not from the model's modes)."""
+        p = {**self.params, **(params or {})}
+        if self.kind == "relay":
+            return ref.Element("pwl", (0.0,), (0.0, 0.0), (-p["d"], p["d"]))
+        if self.kind == "deadzone":
+            dz, k = p["delta"], p["k"]
+            return ref.Element("pwl", (-dz, dz), (k, 0.0, k), (k * dz, 0.0, -k * dz))
+        if self.kind == "saturation":
+            L, k = p["limit"], p["k"]
+            return ref.Element("pwl", (-L / k, L / k), (0.0, k, 0.0), (-L, 0.0, L))
+        return ref.Element("hysteresis", d=p["d"], eps=p["eps"])
+
+    @property
+    def region(self) -> int:
+        return self.element().region_of(float(self.plant.C @ self.x0))
+
+    @property
+    def mode(self) -> str:
+        return MODES[self.kind][self.region]
+
+    @property
+    def horizon(self) -> float:
+        return min(4000.0, 400.0 / min(abs(np.roots(self.den).real)))
+
+    def __repr__(self) -> str:
+        return f"Case(num={self.num.tolist()}, den={self.den.tolist()}, kind={self.kind!r}, params={self.params}, " \
+               f"x0={self.x0.tolist()})"
+
+
+@st.composite
+def cases(draw, kinds=("relay", "hysteresis", "deadzone", "saturation")) -> Case:
+    n = draw(st.integers(2, 5))
+    poles: list[complex] = []
+    while len(poles) < n:
+        if n - len(poles) >= 2 and draw(st.booleans()):
+            sigma, omega = draw(st.floats(0.1, 2.0)), draw(st.floats(0.2, 3.0))
+            poles += [complex(-sigma, omega), complex(-sigma, -omega)]
+        else:
+            poles.append(complex(-draw(st.floats(0.2, 3.0)), 0.0))
+    den = np.real(np.poly(poles))
+    kind = draw(st.sampled_from(kinds))
+    # an ideal relay around a plant of relative degree one slides: the reference does not model sliding
+    zero = draw(st.booleans()) and n - 1 >= (2 if kind == "relay" else 1)
+    dc = draw(st.floats(0.5, 5.0))
+    num = dc * den[-1] * (np.array([1.0 / draw(st.floats(0.2, 5.0)), 1.0]) if zero else np.array([1.0]))  # zero < 0
+    params = {"relay": lambda: {"d": 1.0},
+              "hysteresis": lambda: {"d": 1.0, "eps": dc * draw(st.floats(0.01, 0.3))},
+              "deadzone": lambda: {"delta": draw(st.floats(0.05, 0.5)), "k": draw(st.floats(1.0, 20.0))},
+              "saturation": lambda: {"limit": 1.0, "k": draw(st.floats(1.0, 30.0))}}[kind]()
+    x0 = draw(st.lists(st.floats(-2.0, 2.0), min_size=n, max_size=n))
+    return Case(num, den, kind, params, x0)
+
+
+def tally(test: str, outcome: str) -> None:
+    counter = TALLIES.setdefault(test, Counter())
+    counter[outcome] += 1
+    out = Path("out")
+    out.mkdir(exist_ok=True)
+    (out / f"reliability_{test}.json").write_text(json.dumps(dict(counter), indent=1))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def report_tallies():
+    yield
+    for test, counter in TALLIES.items():
+        print(f"\n{test}: {sum(counter.values())} systems")
+        for outcome, n in counter.most_common():
+            print(f"  {n:5d}  {outcome}")
+
+
+def section_states(orbit: orbits.Orbit, kind: str) -> np.ndarray:
+    """The orbit's states just after each crossing of the section event."""
+    N = len(orbit.signature)
+    return np.array([orbit.states[(k + 1) % N] for k, seg in enumerate(orbit.signature)
+                     if seg.event == SECTION_EVENT[kind] and seg.mode == MODES[kind][0]])
+
+
+def simulator_admits(orbit: orbits.Orbit) -> None:
+    """orbits.simulate from the orbit's own first state follows its signature and closes after one period."""
+    N = len(orbit.signature)
+    count = {"n": 0}
+
+    def enough(_crossing) -> bool:
+        count["n"] += 1
+        return count["n"] >= N
+
+    sim = orbits.simulate(orbit.system, orbit.states[0], orbit.signature[0].mode, 2 * orbit.period, orbit.params,
+                          until=enough)
+    labels = [(c.mode, c.event) for c in sim.crossings]
+    assert labels == [(s.mode, s.event) for s in orbit.signature], (labels, orbit.signature)
+    scale = 1 + np.max(np.abs(orbit.states))
+    assert np.max(np.abs(sim.crossings[-1].state_after - orbit.states[0])) <= 1e-8 * scale
+    assert sim.crossings[-1].t == pytest.approx(orbit.period, rel=1e-9)
+
+
+@given(cases())
+def test_find_orbit_agrees_with_an_independent_long_simulation(case: Case):
+    name = "find_orbit_vs_simulation"
+    P = case.plant
+    settled, run = ref.settle(P.A, P.B, P.C, case.element(), case.x0, case.region, case.horizon, (0, 1))
+    system = case.system()
+    if settled is not None:
+        try:
+            orbit = orbits.find_orbit(system, x0=case.x0, mode=case.mode)
+        except orbits.OrbitsError as exc:
+            tally(name, f"DISAGREE: the reference settles, find_orbit says {type(exc).__name__}")
+            raise AssertionError(f"{case}: reference period {settled.period}, find_orbit: {exc}") from exc
+        assert orbit.period == pytest.approx(settled.period, rel=1e-8), case
+        gaps = np.max(np.abs(section_states(orbit, case.kind) - settled.state), axis=1)
+        assert gaps.size and gaps.min() <= 1e-7 * (1 + np.max(np.abs(settled.state))), (case, gaps)
+        assert orbit.is_stable, (case, orbit.multipliers)
+        simulator_admits(orbit)
+        tally(name, f"cycle: same period, state and stability ({case.kind}, {settled.returns} section return(s))")
+        return
+    M, v = ref.field_of(P.A, P.B, P.C, case.element(), run.final_region)
+    at_rest = np.linalg.norm(M @ run.final_state + v) <= 1e-8 * (1 + np.linalg.norm(run.final_state))
+    shrinking = len(run.crossings) >= 1500 and np.linalg.norm(run.crossings[-1].x) < 1e-3 * np.linalg.norm(case.x0)
+    if not (at_rest or shrinking):
+        tally(name, f"reference undecided by t = {run.final_time:.0f} ({len(run.crossings)} switches): skipped")
+        return
+    try:
+        orbit = orbits.find_orbit(system, x0=case.x0, mode=case.mode)
+    except orbits.OrbitsError as exc:
+        what = "rest" if at_rest else "the origin by ever faster switching"
+        tally(name, f"equilibrium ({what}): find_orbit says {type(exc).__name__}")
+        return
+    assert not orbit.is_stable, (case, orbit.multipliers)
+    simulator_admits(orbit)
+    tally(name, "equilibrium: find_orbit returns an unstable cycle (admissible)")
+
+
+@given(cases(kinds=("hysteresis", "deadzone", "saturation")), st.floats(0.7, 1.4))
+def test_every_point_of_a_random_branch_is_periodic_under_the_reference(case: Case, stretch: float):
+    name = "continuation_points"
+    P = case.plant
+    settled, _ = ref.settle(P.A, P.B, P.C, case.element(), case.x0, case.region, case.horizon, (0, 1))
+    if settled is None:
+        tally(name, "no cycle to continue: skipped")
+        return
+    system = case.system()
+    parameter = {"hysteresis": "eps", "deadzone": "k", "saturation": "k"}[case.kind]
+    here = case.params[parameter]
+    orbit = orbits.find_orbit(system, x0=case.x0, mode=case.mode)
+    branch = orbits.continuation(orbit, parameter, tuple(sorted((here, here * stretch))), max_points=40,
+                                 direction=1 if stretch > 1 else -1, progress=False)
+    for q in branch.points:
+        o = q.orbit(system)
+        modes = MODES[case.kind]
+        region = modes.index(o.signature[0].mode)
+        run = ref.simulate(P.A, P.B, P.C, case.element(o.params), o.states[0], region, o.period * (1 + 1e-7))
+        assert len(run.crossings) == len(o.signature), (case, q.value, len(run.crossings))
+        visited = [modes[c.went_to] for c in run.crossings]
+        assert visited == [o.signature[(k + 1) % len(o.signature)].mode for k in range(len(o.signature))]
+        scale = 1 + np.max(np.abs(o.states))
+        assert np.max(np.abs(run.crossings[-1].x - o.states[0])) <= 1e-8 * scale, (case, q.value)
+        assert run.crossings[-1].t == pytest.approx(o.period, rel=1e-9)
+    tally(name, f"branch of {len(branch.points)} points: all periodic with their signature ({case.kind})")
