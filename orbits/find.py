@@ -52,6 +52,10 @@ def solve_guess(system: HybridSystem, guess: Guess, p: np.ndarray, solver: Shoot
         z = problem.solve_ipopt(z, p, solver)
     tol = problem.polish_tolerance(solver.tol)
     result = problem.newton(z, p, tol=tol, max_iter=solver.max_newton, deadline=deadline)
+    if result.timed_out:
+        raise OrbitNotFound(f"the time limit of {solver.time_limit:g} s (Shooting.time_limit) ran out during the Newton "
+                            f"polish, at residual {result.residual:.3e} after {result.iterations} iterations; raise it "
+                            "or start from a better guess", status="time limit")
     if not result.converged:
         F, J = problem.residual(result.z, p)
         worst = int(np.argmax(np.abs(F)))
@@ -66,6 +70,7 @@ def solve_guess(system: HybridSystem, guess: Guess, p: np.ndarray, solver: Shoot
     if problems:
         raise AdmissibilityError("the shooting solution is not an orbit of the system: " + "; ".join(problems),
                                  status="inadmissible", details={"violations": problems})
+    _refuse_collapse(system, guess.signature, states, durations, p)
     return Orbit(system, guess.signature, states, durations, p, result.residual, arcs)
 
 
@@ -80,6 +85,32 @@ def _refuse_equilibrium(system: HybridSystem, signature: Signature, states: np.n
             f"the shooting solution collapsed onto an equilibrium (x = {np.round(states[0], 10).tolist()}, |f| ≤ "
             f"{max(speeds):.1e} at every segment start): no cycle with the signature {signature} near the guess",
             status="equilibrium")
+
+
+COLLAPSE_RATIO = 1e-4
+"""An orbit whose period is below this fraction of its modes' fastest time scale has collapsed onto a point.
+Measured on the relay around 1/(s+1)²: Newton and IPOPT land on such arcs with Tρ = 6e-8 and 8e-6."""
+
+
+def _refuse_collapse(system: HybridSystem, signature: Signature, states: np.ndarray, durations: np.ndarray,
+                     p: np.ndarray) -> None:
+    """Refuse an orbit whose period T is negligible against its modes' fastest time scale 1/ρ,
+    ρ = max over segments of the spectral radius of ∂f/∂x at the segment's start: T ρ < COLLAPSE_RATIO.
+
+    Such a solution is the limit point of a Zeno motion (a relay around a plant of relative degree two
+    switches ever faster into the origin, and there every short symmetric arc nearly closes) or of an
+    equilibrium on a switching surface: its equations hold to rounding because the event crossings are
+    nearly tangent, not because a cycle exists."""
+    fns = functions_of(system)
+    rate = max(float(np.max(np.abs(np.linalg.eigvals(fns.jacobian(seg.mode)(x, p)[0])), initial=0.0))
+               for seg, x in zip(signature, states))
+    period = float(np.sum(durations))
+    if rate > 0 and period * rate < COLLAPSE_RATIO:
+        raise NoCycleFound(
+            f"the shooting solution collapsed onto a point: its period {period:.3e} is {period * rate:.1e} of the "
+            f"fastest time scale of its modes (1/|λ|max = {1 / rate:.3g}); it is the limit of a Zeno motion or of an "
+            f"equilibrium on a switching surface, not a cycle (x ≈ {np.round(states[0], 12).tolist()})",
+            status="collapsed")
 
 
 def _guess(system, signature, x0, mode, p, states, durations, t_max) -> Guess:

@@ -7,7 +7,9 @@ Every flow Function has the signature ``(x0[n], T, p[np]) -> (y[n], Φ[n×n], f(
 
     exp(M T) = [[E₁₁, E₁₂], [0, 1]],      φ(x0, T) = E₁₁ x0 + E₁₂,      Φ = E₁₁,
 
-the exponential being the SX graph of :mod:`orbits.expm`.
+the exponential being the SX graph of :mod:`orbits.expm` or, for a system built with
+``affine_flow="series"``, Shen & Wang's resolvent series of :mod:`orbits.series` (see
+:func:`transition_minus_identity`).
 
 *Other modes* integrate ẋ = T f(x, p) over unit time with CasADi's CVODES (BDF, sensitivities by
 forward AD), which turns the duration into a parameter.
@@ -19,10 +21,13 @@ import re
 
 import casadi as ca
 
-from .expm import expm, expm_minus_identity
+from .expm import expm_minus_identity
+from .series import series_minus_identity
 from .system import HybridSystem, Mode
 
-INTEGRATOR_OPTIONS = {"abstol": 1e-13, "reltol": 1e-12, "max_num_steps": 200000}
+INTEGRATOR_OPTIONS = {"abstol": 1e-13, "reltol": 1e-12, "max_num_steps": 200000,
+                      # failures surface as one SimulationError (orbits.numeric), not as pages of C++ warnings
+                      "show_eval_warnings": False, "disable_internal_warnings": True}
 INTEGRATOR_RESIDUAL_FLOOR = 1e-10
 """The smallest shooting residual worth asking of CVODES flows: its adaptive steps make the flow map
 noisy at about 1e-11 to 1e-10, so Newton polish cannot go below that (exact flows reach rounding)."""
@@ -38,13 +43,22 @@ def augmented(mode: Mode, n: int) -> ca.SX:
     return ca.vertcat(ca.horzcat(mode.A, mode.b), ca.SX.zeros(1, n + 1))
 
 
+def transition_minus_identity(system: HybridSystem, mode: Mode, T: ca.SX) -> ca.SX:
+    """exp(M T) − I of an affine mode, by ``system.affine_flow``: the matrix exponential ("expm") or the
+    resolvent series ("series"): the same map, with independent kernels (Taylor–Horner in M, or the
+    characteristic-polynomial recurrence of :mod:`orbits.series`) before the same squaring stage."""
+    if system.affine_flow == "series":
+        return series_minus_identity(mode.A, mode.b, T)
+    return expm_minus_identity(augmented(mode, system.n) * T)
+
+
 def flow_function(system: HybridSystem, mode: Mode) -> ca.Function:
-    """``(x0, T, p) -> (y, Φ, f(y))`` for one mode (exact if affine, CVODES otherwise)."""
+    """``(x0, T, p) -> (y, Φ, f(y))`` for one mode (exact if affine, by ``system.affine_flow``; CVODES otherwise)."""
     n, p = system.n, system.p
     name = function_name("flow", system.name, mode.name)
     if mode.affine:
         x0, T = ca.SX.sym("x0", n), ca.SX.sym("T")
-        E = expm(augmented(mode, n) * T)
+        E = ca.SX.eye(n + 1) + transition_minus_identity(system, mode, T)
         y = ca.mtimes(E[:n, :n], x0) + E[:n, n]
         return ca.Function(name, [x0, T, p], [y, E[:n, :n], ca.mtimes(mode.A, y) + mode.b], ["x0", "T", "p"], ["y", "Phi", "fy"])
     integ = _integrator(system, mode, 1.0)
@@ -61,7 +75,7 @@ def sample_function(system: HybridSystem, mode: Mode, k: int) -> ca.Function:
     if mode.affine:
         x0, T = ca.SX.sym("x0", n), ca.SX.sym("T")
         # One exponential over a step, then powers: exp(M T j/(k+1)) = exp(M T/(k+1))^j.
-        step = ca.SX.eye(n + 1) + expm_minus_identity(augmented(mode, n) * (T / (k + 1)))
+        step = ca.SX.eye(n + 1) + transition_minus_identity(system, mode, T / (k + 1))
         z, cols = ca.vertcat(x0, 1), []
         for _ in range(k):
             z = ca.mtimes(step, z)

@@ -33,6 +33,13 @@ class SystemFunctions:
         return self._get(("rhs", mode), lambda: NumericFunction(
             ca.Function(function_name("rhs", s.name, mode), [s.x, s.p], [s.mode(mode).rhs])))
 
+    def jacobian(self, mode: str) -> NumericFunction:
+        """∂f_m/∂x (x, p)."""
+        s = self.system
+        return self._get(("jacobian", mode), lambda: NumericFunction(ca.Function(
+            function_name("jac", s.name, mode), [s.x, s.p], [ca.densify(ca.jacobian(s.mode(mode).rhs, s.x))]),
+            matrices=(0,)))
+
     def affine_parts(self, mode: str) -> NumericFunction:
         """p ↦ (A(p), b(p)) of an affine mode."""
         s = self.system

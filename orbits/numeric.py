@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from . import jit
+from .errors import SimulationError
 
 
 class NumericFunction:
@@ -54,8 +55,22 @@ class NumericFunction:
             self._countdown -= 1
             if not self._countdown:  # hot: swap in compiled C (same buffers, same results)
                 self._bind(jit.compiled(self._source))
-        self._trigger()
+        try:
+            self._trigger()
+        except RuntimeError as exc:
+            raise self._failure(exc) from None
         return tuple(r.reshape(s, order="F").copy() for r, s in zip(self._res, self._shapes))
+
+
+    def _failure(self, exc: RuntimeError) -> SimulationError:
+        """The evaluation error as a SimulationError naming the Function, its inputs and the solver's words."""
+        fun = self.function
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+        cause = next((ln.split(": ", 1)[-1] for ln in reversed(lines) if "returned" in ln or "failed" in ln), lines[-1])
+        inputs = ", ".join(f"{fun.name_in(i)} = {np.round(a, 10).tolist()}" for i, a in enumerate(self._args))
+        return SimulationError(f"evaluating {fun.name()!r} failed: {cause} — for an integrated mode the usual cause is "
+                               f"a right-hand side that is not finite (NaN or ∞) along the segment, or a segment far "
+                               f"too long or stiff; inputs: {inputs}")
 
 
 def _shape(size: tuple[int, int]) -> tuple[int, ...]:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -73,6 +73,7 @@ class NewtonResult:
     residual: float
     iterations: int
     converged: bool
+    timed_out: bool = False
 
 
 @dataclass
@@ -249,8 +250,10 @@ class ShootingProblem:
             if best is None or r < best.residual:
                 best = NewtonResult(z.copy(), r, it, r <= tol)
             stalled = r > 0.5 * previous  # quadratic convergence has reached rounding, or never began
-            if r == 0.0 or it == max_iter or (stalled and (best.converged or it >= 3)) or \
-                    (deadline is not None and time.perf_counter() > deadline):
+            late = deadline is not None and time.perf_counter() > deadline
+            if late and not best.converged:
+                return replace(best, timed_out=True)
+            if late or r == 0.0 or it == max_iter or (stalled and (best.converged or it >= 3)):
                 break
             previous = r
             try:

@@ -158,9 +158,8 @@ class Stepper:
         if mode in self._augmented:
             M, z0 = self._augmented[mode], np.append(x0, 1.0)
             return np.array([(sla.expm(M * t) @ z0)[:-1] for t in times]).reshape(times.size, -1)
-        f = self.fns.rhs(mode)
         order = np.argsort(times)
-        sol = solve_ivp(lambda t, x: f(x, self.p)[0], (0.0, float(times.max(initial=0.0))), np.asarray(x0, float),
+        sol = solve_ivp(self._finite_rhs(mode), (0.0, float(times.max(initial=0.0))), np.asarray(x0, float),
                         method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
         if not sol.success:
             raise SimulationError(f"integration of mode {mode!r} failed: {sol.message}")
@@ -307,18 +306,32 @@ class Stepper:
             yield ts, Z[:, :n], interp
             t_c, z_c = float(ts[-1]), Z[-1]
 
-    def _smooth_blocks(self, mode: str, x0: np.ndarray, t_max: float):
+    def _finite_rhs(self, mode: str) -> Callable[[float, np.ndarray], np.ndarray]:
+        """(t, x) ↦ f_mode(x, p), raising SimulationError where it is not finite: the integrator would
+        otherwise shrink its step to nothing and report only that."""
         f = self.fns.rhs(mode)
 
-        def rhs(t, x):
-            return f(x, self.p)[0]
+        def rhs(t: float, x: np.ndarray) -> np.ndarray:
+            value = f(x, self.p)[0]
+            if not np.all(np.isfinite(value)):
+                raise SimulationError(f"the right-hand side of mode {mode!r} is not finite ({value.tolist()}) at "
+                                      f"x = {x.tolist()} (t = {t:.6g} into the segment): the model leaves its domain "
+                                      "there; check its expressions (a square root or logarithm of a negative "
+                                      "number, a division by zero)")
+            return value
 
-        solver = DOP853(rhs, 0.0, np.array(x0, dtype=float), t_max, rtol=1e-12, atol=1e-12,
+        return rhs
+
+    def _smooth_blocks(self, mode: str, x0: np.ndarray, t_max: float):
+        solver = DOP853(self._finite_rhs(mode), 0.0, np.array(x0, dtype=float), t_max, rtol=1e-12, atol=1e-12,
                         max_step=self.max_step)
         while solver.status == "running":
             message = solver.step()
             if solver.status == "failed" or not np.all(np.isfinite(solver.y)):
-                raise SimulationError(f"integration of mode {mode!r} failed at t = {solver.t}: {message or 'non-finite state'}")
+                raise SimulationError(
+                    f"integration of mode {mode!r} failed at t = {solver.t:.6g} into the segment, at |x| = "
+                    f"{np.max(np.abs(solver.y)):.3g}: {message or 'non-finite state'} — the solution blows up in "
+                    "finite time there, or the field is not smooth enough for an integrator")
             dense = solver.dense_output()
             ts = np.array([solver.t_old, solver.t])
             yield ts, np.vstack([dense(solver.t_old), solver.y]), dense

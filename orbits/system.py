@@ -14,7 +14,8 @@ reverses otherwise).
 A mode is *affine* when f_m = A_m(p) x + b_m(p). Affinity is established symbolically (the Jacobian
 does not depend on x) or, when CasADi's expression graph hides a cancellation (as in the quotient
 that defines a Filippov sliding field), by checking the identity f_m(x, p) = A_m(p) x + b_m(p) with
-A_m = ∂f_m/∂x (0, p) and b_m = f_m(0, p) at random points; affine modes get exact flows.
+A_m = ∂f_m/∂x (0, p) and b_m = f_m(0, p) at random points; affine modes get exact flows, by the
+matrix exponential or, with ``affine_flow="series"``, by Shen & Wang's resolvent series.
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ from .errors import ModelError
 from .memo import Memo
 
 Expr = ca.SX | float | int
+AFFINE_FLOWS = ("expm", "series")
+"""How affine modes are flowed: :mod:`orbits.expm` (the default) or :mod:`orbits.series`."""
 
 
 class SymbolSet(Sequence):
@@ -145,12 +148,17 @@ class HybridSystem:
     params : ``{name: default value}``; every parameter is a CasADi symbol in the expressions and a
         number at solve time (defaults, overridden by ``params=`` of the solver calls).
     name : a label used in messages and results.
+    affine_flow : ``"expm"`` (default) or ``"series"``: how the flow maps of affine modes are evaluated,
+        by the SX matrix exponential (:mod:`orbits.expm`) or by the resolvent series of Shen & Wang's
+        integral equations (:mod:`orbits.series`). Both are exact to rounding; non-affine modes are
+        integrated by CVODES either way, and the simulator keeps SciPy's ``expm``.
 
     ``system.states`` and ``system.params`` give the SX symbols (``x, v = system.states``;
     ``system.params.k`` or ``system.params["k"]``).
     """
 
-    def __init__(self, states: Sequence[str], params: Mapping[str, float] | None = None, name: str = "system"):
+    def __init__(self, states: Sequence[str], params: Mapping[str, float] | None = None, name: str = "system",
+                 affine_flow: str = "expm"):
         if isinstance(states, str):
             raise ModelError("states must be a sequence of names, e.g. states=('x', 'v'), not one string")
         if len(states) == 0:
@@ -166,12 +174,25 @@ class HybridSystem:
         self.sliding_modes: dict[str, SlidingMode] = {}
         self.cached = Memo()
         """Compiled objects of this system (CasADi Functions, shooting problems); emptied on every change."""
+        self.affine_flow = affine_flow
 
     # ------------------------------------------------------------------ building
     @property
     def n(self) -> int:
         """Number of states."""
         return len(self.states)
+
+    @property
+    def affine_flow(self) -> str:
+        """``"expm"`` or ``"series"`` (see the class docstring); setting it empties :attr:`cached`."""
+        return self._affine_flow
+
+    @affine_flow.setter
+    def affine_flow(self, value: str) -> None:
+        if value not in AFFINE_FLOWS:
+            raise ModelError(f"affine_flow must be one of {list(AFFINE_FLOWS)}, got {value!r}")
+        self._affine_flow = value
+        self._changed()
 
     @property
     def x(self) -> ca.SX:

@@ -9,7 +9,8 @@ c̈/δ), which the tests show is exact while the output never moves backward.
 Sections: (1) the hunting cycle at several ramp rates; (2) Fig. 7, c̈(t_f)/δ against η/δ by
 continuation in η; (3) the critical dead-zone curve η_cr/δ(α/δ), a codim-2 grazing curve, for
 several T_i and K; (4) existence of the cycle against its reach from rest with zero error;
-(5) an independent check of the cycle by the simulator's return map.
+(5) an independent check of the cycle by the simulator's return map; (6) the paper's own method,
+Volterra equations summed as resolvent series, against the exact flow (``shen_wang_series.py``).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
+from shen_wang_series import claims_series, section_series  # noqa: E402
 from study_tools import finish, study_main  # noqa: E402
 
 import orbits  # noqa: E402
@@ -341,7 +343,7 @@ def sections(out: Path, quick: bool) -> list[str]:
         lines += section_reach(out, curves[0], *((4, 4, 2) if quick else (24, 21, 10)))
     lines += section_return_map(out, [(0.05, 0.1), (0.03, 0.2), (0.07, 0.05)] if quick else
                                 [(0.05, 0.1), (0.03, 0.2), (0.07, 0.05), (0.02, 0.3), (0.04, 0.15)])
-    return lines + section_normalisation(out)
+    return lines + section_series(out, quick) + section_normalisation(out)
 
 
 def claims(out: Path) -> list[tuple[str, str, str]]:
@@ -378,7 +380,7 @@ def claims(out: Path) -> list[tuple[str, str, str]]:
         ("Everything is given in units of δ (α/δ, η/δ, c̈/δ).",
          "exact to rounding while the output moves forward only; wrong once the output reverses (β enters)",
          "qualified (see 'Normalisation, checked')"),
-    ]
+    ] + claims_series(out)
 
 
 def main(argv: list[str] | None = None) -> Path:

@@ -15,6 +15,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 RTOL, ATOL = 1e-11, 1e-13
+BLOW_UP = 1e8
 
 
 @dataclass(frozen=True)
@@ -75,9 +76,18 @@ def borders(C, el: Element, region: int) -> list[tuple[float, int, int]]:
     return [(-el.eps, -1, 0)] if region == 1 else [(el.eps, +1, 1)]
 
 
+def _blow_up(_t, z) -> float:
+    """Ends a run once |x| reaches BLOW_UP (a divergent loop)."""
+    return float(np.max(np.abs(z))) - BLOW_UP
+
+
+_blow_up.terminal = True
+
+
 def simulate(A, B, C, el: Element, x0, region: int, t_end: float, max_events: int = 4000,
              stop=None) -> Run:
-    """Region by region to ``t_end`` (or ``max_events`` switches, or until ``stop(run)`` is true)."""
+    """Region by region to ``t_end`` (or ``max_events`` switches, or until ``stop(run)`` is true, or
+    until |x| reaches BLOW_UP)."""
     A, B, C = (np.asarray(m, dtype=float) for m in (A, B, C))
     run, t, x = Run(), 0.0, np.asarray(x0, dtype=float)
     while t < t_end and len(run.crossings) < max_events:
@@ -89,7 +99,11 @@ def simulate(A, B, C, el: Element, x0, region: int, t_end: float, max_events: in
                 return C @ z - level
             h.terminal, h.direction = True, direction
             events.append(h)
+        events.append(_blow_up)
         sol = solve_ivp(lambda _t, z, M=M, v=v: M @ z + v, (t, t_end), x, method="DOP853", rtol=RTOL, atol=ATOL, events=events)
+        if sol.status == 1 and sol.t_events[-1].size:
+            t, x = float(sol.t_events[-1][0]), sol.y_events[-1][0]
+            break
         if sol.status == 1:
             k = next(i for i, te in enumerate(sol.t_events) if te.size)
             t, x = float(sol.t_events[k][0]), sol.y_events[k][0]
@@ -127,7 +141,7 @@ def settle(A, B, C, el: Element, x0, region: int, t_end: float, section: tuple[i
         return out[::-1]
 
     def recurs(run: Run) -> int | None:
-        if (run.crossings[-1].came_from, run.crossings[-1].went_to) != section:
+        if not run.crossings or (run.crossings[-1].came_from, run.crossings[-1].went_to) != section:
             return None
         s = on_section(run)
         for P in range(1, max_returns + 1):

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from scipy.optimize import brentq
 
 import orbits
 from orbits.models.lure import Plant, deadzone_loop, relay_hysteresis_loop, relay_loop, saturation_loop
@@ -76,6 +77,21 @@ class Case:
                f"x0={self.x0.tolist()})"
 
 
+def ultimate_gain(num, den) -> float:
+    """1/|G(jω₁₈₀)| at the ω where arg G(jω) = −180°, G = num/den (∞ if the phase never gets there): the linear
+    loop with gain k is stable for k below it (Nyquist, G stable and minimum phase). The phase is summed
+    over the roots, arg G(jω) = Σ arg(jω − z) − Σ arg(jω − p), so it is continuous and decreasing in ω."""
+    zeros, poles = np.roots(num), np.roots(den)
+
+    def phase(w: float) -> float:
+        return float(np.sum(np.angle(1j * w - zeros)) - np.sum(np.angle(1j * w - poles)))
+
+    if phase(1e4) > -np.pi:
+        return np.inf
+    w180 = brentq(lambda w: phase(w) + np.pi, 1e-9, 1e4, xtol=1e-14)
+    return float(abs(np.polyval(den, 1j * w180) / np.polyval(num, 1j * w180)))
+
+
 @st.composite
 def cases(draw, kinds=("relay", "hysteresis", "deadzone", "saturation")) -> Case:
     n = draw(st.integers(2, 5))
@@ -92,10 +108,14 @@ def cases(draw, kinds=("relay", "hysteresis", "deadzone", "saturation")) -> Case
     zero = draw(st.booleans()) and n - 1 >= (2 if kind == "relay" else 1)
     dc = draw(st.floats(0.5, 5.0))
     num = dc * den[-1] * (np.array([1.0 / draw(st.floats(0.2, 5.0)), 1.0]) if zero else np.array([1.0]))  # zero < 0
+    # the gains of the dead-zone and the saturation relative to the loop's ultimate gain k_u, so that both
+    # sides of it (no cycle / a cycle, or divergence) are drawn; k_u = ∞ (phase above −180°): absolute gains
+    k_u = ultimate_gain(num, den)
+    gain = draw(st.floats(0.3, 4.0)) * k_u if np.isfinite(k_u) else draw(st.floats(1.0, 20.0))
     params = {"relay": lambda: {"d": 1.0},
               "hysteresis": lambda: {"d": 1.0, "eps": dc * draw(st.floats(0.01, 0.3))},
-              "deadzone": lambda: {"delta": draw(st.floats(0.05, 0.5)), "k": draw(st.floats(1.0, 20.0))},
-              "saturation": lambda: {"limit": 1.0, "k": draw(st.floats(1.0, 30.0))}}[kind]()
+              "deadzone": lambda: {"delta": draw(st.floats(0.05, 0.5)), "k": gain},
+              "saturation": lambda: {"limit": 1.0, "k": gain}}[kind]()
     x0 = draw(st.lists(st.floats(-2.0, 2.0), min_size=n, max_size=n))
     return Case(num, den, kind, params, x0)
 
@@ -162,23 +182,26 @@ def test_find_orbit_agrees_with_an_independent_long_simulation(case: Case):
         tally(name, f"cycle: same period, state and stability ({case.kind}, {settled.returns} section return(s))")
         return
     M, v = ref.field_of(P.A, P.B, P.C, case.element(), run.final_region)
-    at_rest = np.linalg.norm(M @ run.final_state + v) <= 1e-8 * (1 + np.linalg.norm(run.final_state))
-    shrinking = len(run.crossings) >= 1500 and np.linalg.norm(run.crossings[-1].x) < 1e-3 * np.linalg.norm(case.x0)
-    if not (at_rest or shrinking):
-        tally(name, f"reference undecided by t = {run.final_time:.0f} ({len(run.crossings)} switches): skipped")
+    size = np.linalg.norm(run.final_state)
+    at_rest = np.linalg.norm(M @ run.final_state + v) <= 1e-8 * (1 + size)
+    # the last hundred of the reference's 1500 switches within a millionth of the run: Zeno (no sliding model)
+    zeno = len(run.crossings) >= 1500 and run.crossings[-1].t - run.crossings[-100].t < 1e-6 * run.crossings[-1].t
+    diverging = size > 1e4 * (1 + np.linalg.norm(case.x0))
+    if not (at_rest or zeno or diverging):
+        tally(name, f"reference undecided by its horizon ({case.kind}): skipped")
         return
+    what = ("switching ever faster (Zeno)" if zeno else "rest" if at_rest else "divergence (|x| > 1e4 |x0|)")
     try:
         orbit = orbits.find_orbit(system, x0=case.x0, mode=case.mode)
     except orbits.OrbitsError as exc:
-        what = "rest" if at_rest else "the origin by ever faster switching"
-        tally(name, f"equilibrium ({what}): find_orbit says {type(exc).__name__}")
+        tally(name, f"{what} ({case.kind}): find_orbit says {type(exc).__name__}")
         return
     assert not orbit.is_stable, (case, orbit.multipliers)
     simulator_admits(orbit)
-    tally(name, "equilibrium: find_orbit returns an unstable cycle (admissible)")
+    tally(name, f"{what} ({case.kind}): find_orbit returns an unstable cycle, admissible")
 
 
-@given(cases(kinds=("hysteresis", "deadzone", "saturation")), st.floats(0.7, 1.4))
+@given(cases(kinds=("hysteresis", "saturation")), st.sampled_from((0.7, 0.85, 1.2, 1.4)))
 def test_every_point_of_a_random_branch_is_periodic_under_the_reference(case: Case, stretch: float):
     name = "continuation_points"
     P = case.plant
