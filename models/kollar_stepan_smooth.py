@@ -70,3 +70,66 @@ def kollar_stepan_smooth(P: float = 1.0, D: float = 0.2, width: float = 1e-4, na
     sys.add_event("section", phi, +1)
     sys.add_transition("smooth", "section", "smooth")
     return sys
+
+
+# ---------------------------------------------------------------------------------------------- corners
+CORNER_ZONES = ("left", "blend_left", "free", "blend_right", "right")
+"""The modes of :func:`kollar_stepan_corner`, in increasing Δ."""
+
+
+def corner_blend(u, width):
+    """ρ_w(u) = w (1 + u/w)³ (3 − u/w) / 16 on |u| < w: the C² blend of the ramp u⁺ (CasADi or numbers)."""
+    t = u / width
+    return width * (1 + t) ** 3 * (3 - t) / 16
+
+
+def corner_ramp(u, width):
+    """The corner-smoothed ramp: 0 for u ≤ −w, :func:`corner_blend` for |u| < w, u for u ≥ w (CasADi)."""
+    return ca.if_else(u <= -width, 0, ca.if_else(u >= width, u, corner_blend(u, width)))
+
+
+def corner_force(Delta, s, r0, width):
+    """R_w(Δ) = s [ρ_w(Δ − r0) − ρ_w(−Δ − r0)] with the corner ramp (CasADi; one global C² expression)."""
+    return s * (corner_ramp(Delta - r0, width) - corner_ramp(-Delta - r0, width))
+
+
+def kollar_stepan_corner(P: float = 1.0, D: float = 0.2, width: float = 5e-5, name: str = "kollar_stepan_corner",
+                         **physical) -> HybridSystem:
+    """The balancing system with the corner-smoothed spring of width ``width`` [m] (w < r0), as a hybrid
+    system of five belt zones: ``free`` (|Δ| ≤ r0 − w, R = 0), ``blend_right`` / ``blend_left``
+    (r0 − w < ±Δ < r0 + w, R = ±s ρ_w(±Δ − r0)) and ``right`` / ``left`` (±Δ ≥ r0 + w, R = s (Δ ∓ r0)).
+
+    The field is C² across every zone border, so the events only split the orbit where the formula
+    changes (identity transitions, identity saltation); the free and spring zones are affine and flow
+    exactly, the blend zones (quartic in Δ) are integrated by CVODES. Events ``enter_blend_right`` /
+    ``leave_blend_right`` (Δ crossing r0 − w up / down), ``enter_right`` / ``leave_right`` (Δ crossing
+    r0 + w), and their mirror images ``enter_blend_left`` / ``leave_blend_left`` (−Δ crossing r0 − w up /
+    down) and ``enter_left`` / ``leave_left`` (−Δ crossing r0 + w). Parameters P, D and ``width``;
+    the physical constants are fixed numbers as in :func:`kollar_stepan_smooth`.
+    """
+    values = {**LAB, **physical}
+    sys = HybridSystem(("phi", "Delta", "dphi", "dDelta"), {"P": P, "D": D, "width": width}, name=name)
+    phi, Delta, dphi, dDelta = sys.states
+    p = sys.params
+    s, r0, w = values["s"], values["r0"], p.width
+    symbols, Delta_dd, phi_dd = derivation()
+    # the blend modes carry the global field, which is the quartic inside their zone: a trial duration of the
+    # solver that overshoots the zone (IPOPT pushes every duration to at least 0.01 s) stays on the true field
+    # instead of following the quartic, which turns over and diverges beyond |u| = 3w
+    blend = corner_force(Delta, s, r0, w)
+    forces = dict(zip(CORNER_ZONES, (s * (Delta + r0), blend, 0, blend, s * (Delta - r0))))
+    for zone, R in forces.items():
+        subs = {k: values[k] for k in ("M", "m", "l", "m_m", "r_m", "R_w", "r_w", "g", "K")} | \
+            {"R_s": R, "Q": p.P * phi + p.D * dphi, "phi": phi, "dDelta": dDelta}
+        sys.add_mode(zone, [dphi, dDelta, _casadi(phi_dd, symbols, subs), _casadi(Delta_dd, symbols, subs)])
+    for side, sign in (("right", 1), ("left", -1)):
+        inner, outer = sign * Delta - (r0 - w), sign * Delta - (r0 + w)
+        sys.add_event(f"enter_blend_{side}", inner, +1)
+        sys.add_event(f"leave_blend_{side}", inner, -1)
+        sys.add_event(f"enter_{side}", outer, +1)
+        sys.add_event(f"leave_{side}", outer, -1)
+        sys.add_transition("free", f"enter_blend_{side}", f"blend_{side}")
+        sys.add_transition(f"blend_{side}", f"leave_blend_{side}", "free")
+        sys.add_transition(f"blend_{side}", f"enter_{side}", side)
+        sys.add_transition(side, f"leave_{side}", f"blend_{side}")
+    return sys

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ModelError
-from .files import atomic_write
+from .files import atomic_write, read_saved
 from .orbit import Orbit
 from .shooting import split_nodes
 from .signature import Signature
@@ -174,15 +174,7 @@ class Branch:
     def load(cls, path: str | os.PathLike, system: HybridSystem | None = None) -> Branch:
         """Read a branch written by :meth:`save` (give ``system`` to get orbits back from points)."""
         js = Path(path).with_suffix(".json")
-        try:
-            data = json.loads(js.read_text())
-        except FileNotFoundError:
-            raise ModelError(f"no saved branch at {js}") from None
-        except json.JSONDecodeError as exc:
-            raise ModelError(f"{js} is not a saved branch (corrupt JSON: {exc})") from None
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            raise ModelError(f"{js} is not a saved branch (format {data.get('format') if isinstance(data, dict) else None!r}, "
-                             f"expected {FORMAT!r})")
+        data = read_saved(js, FORMAT, "branch")
         if system is not None and data.get("system") not in (None, system.name):
             raise ModelError(f"{js} holds a branch of system {data['system']!r}, not {system.name!r}")
         try:

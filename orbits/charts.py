@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ModelError
-from .files import atomic_write
+from .files import atomic_write, read_saved
 from .progress import progress_bar
 
 FORMAT = "orbits.chart/1"
@@ -55,14 +55,7 @@ class Chart:
     @classmethod
     def load(cls, path: str | os.PathLike) -> Chart:
         js = Path(path).with_suffix(".json")
-        try:
-            data = json.loads(js.read_text())
-        except FileNotFoundError:
-            raise ModelError(f"no saved chart at {js}") from None
-        except json.JSONDecodeError as exc:
-            raise ModelError(f"{js} is not a saved chart (corrupt JSON: {exc})") from None
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            raise ModelError(f"{js} is not a saved chart (expected format {FORMAT!r})")
+        data = read_saved(js, FORMAT, "chart")
         values = np.array([[np.nan if v is None else v for v in row] for row in data["values"]], dtype=float)
         return cls(data["x_name"], data["y_name"], np.array(data["xs"]), np.array(data["ys"]), values, data.get("label", ""))
 

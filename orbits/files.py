@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from pathlib import Path
+
+from .errors import ModelError
 
 
 def atomic_write(path: Path, text: str) -> None:
@@ -23,3 +26,18 @@ def atomic_write(path: Path, text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def read_saved(path: Path, fmt: str, what: str) -> dict:
+    """The JSON object at ``path`` written with ``"format": fmt``; a ModelError naming the problem for a
+    missing, corrupt (for example truncated) or foreign file."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ModelError(f"no saved {what} at {path}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ModelError(f"{path} is not a saved {what} (corrupt JSON: {exc})") from None
+    found = data.get("format") if isinstance(data, dict) else None
+    if found != fmt:
+        raise ModelError(f"{path} is not a saved {what} (format {found!r}, expected {fmt!r})")
+    return data

@@ -31,3 +31,16 @@ def fd_monodromy(system: orbits.HybridSystem, orbit: orbits.Orbit, h: float = 1e
 def sorted_eigs(values) -> np.ndarray:
     v = np.asarray(values, dtype=complex)
     return v[np.lexsort((v.imag, v.real, -np.round(np.abs(v), 9)))]
+
+
+def chattering_relay() -> orbits.HybridSystem:
+    """ẋ = −x − d sign(x) built without its sliding mode: at x = 0 both fields point at the surface."""
+    s = orbits.HybridSystem(("x",), {"d": 1.0}, name="chattering")
+    x = s.states.x
+    s.add_mode("plus", [-x - s.params.d])
+    s.add_mode("minus", [-x + s.params.d])
+    s.add_event("up", x, +1)
+    s.add_event("down", x, -1)
+    s.add_transition("minus", "up", "plus")
+    s.add_transition("plus", "down", "minus")
+    return s

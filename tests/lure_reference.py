@@ -30,6 +30,11 @@ class Element:
     eps: float = 0.0
 
     @property
+    def levels(self) -> np.ndarray:
+        """The output levels where the element switches."""
+        return np.array(self.breakpoints if self.kind == "pwl" else (-self.eps, self.eps))
+
+    @property
     def regions(self) -> int:
         return len(self.breakpoints) + 1 if self.kind == "pwl" else 2
 

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 import orbits
+from helpers import chattering_relay
 from orbits.models.lure import Plant, relay_hysteresis_loop, relay_loop
 
 RELAY_SIGNATURE = [("plus", "down"), ("minus", "up")]
@@ -98,14 +99,7 @@ def test_a_field_that_is_not_finite_inside_a_segment_is_named(rhs, what):
 def test_zeno_relay_without_a_sliding_mode_is_refused_by_find_orbit():
     """ẋ = −x − d sign(x) built by hand without its sliding mode chatters on x = 0 in ever shorter steps:
     there is no motion to follow, and find_orbit says so (the fix: add_sliding_mode; relay_loop adds it)."""
-    s = orbits.HybridSystem(("x",), {"d": 1.0}, name="no_sliding")
-    x = s.states.x
-    s.add_mode("plus", [-x - s.params.d])
-    s.add_mode("minus", [-x + s.params.d])
-    s.add_event("up", x, +1)
-    s.add_event("down", x, -1)
-    s.add_transition("minus", "up", "plus")
-    s.add_transition("plus", "down", "minus")
+    s = chattering_relay()
     with pytest.raises(orbits.ZenoError, match="chatters on a switching surface.*add_sliding_mode"):
         orbits.find_orbit(s, x0=[1.0], mode="plus", t_max=50.0)
 
@@ -166,6 +160,6 @@ def test_loading_a_corrupt_or_foreign_chart_is_a_clear_error(tmp_path):
     js.write_text(js.read_text()[: len(js.read_text()) // 2])  # a truncated file, as a crash would leave
     with pytest.raises(orbits.ModelError, match="not a saved chart \\(corrupt JSON"):
         orbits.Chart.load(tmp_path / "c")
-    js.write_text(json.dumps({"format": "orbits-branch-1"}))
-    with pytest.raises(orbits.ModelError, match="not a saved chart \\(expected format"):
+    js.write_text(json.dumps({"format": "orbits.branch/1"}))  # a branch file where a chart is expected
+    with pytest.raises(orbits.ModelError, match="not a saved chart \\(format 'orbits.branch/1', expected"):
         orbits.Chart.load(tmp_path / "c")

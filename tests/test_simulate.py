@@ -4,20 +4,8 @@ import numpy as np
 import pytest
 
 import orbits
+from helpers import chattering_relay
 from orbits.models.lure import Plant, relay_loop
-
-
-def chattering_relay():
-    """ẋ = −x − d sign(x) built without its sliding mode: at x = 0 both fields point at the surface."""
-    s = orbits.HybridSystem(("x",), {"d": 1.0})
-    x = s.states.x
-    s.add_mode("plus", [-x - s.params.d])
-    s.add_mode("minus", [-x + s.params.d])
-    s.add_event("up", x, +1)
-    s.add_event("down", x, -1)
-    s.add_transition("minus", "up", "plus")
-    s.add_transition("plus", "down", "minus")
-    return s
 
 
 def test_zeno_run_is_refused_with_advice():
