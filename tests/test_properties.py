@@ -188,7 +188,15 @@ def test_find_orbit_agrees_with_an_independent_long_simulation(case: Case):
         return
     M, v = ref.field_of(P.A, P.B, P.C, case.element(), run.final_region)
     size = np.linalg.norm(run.final_state)
-    at_rest = np.linalg.norm(M @ run.final_state + v) <= 1e-8 * (1 + size)
+    resting = np.linalg.norm(M @ run.final_state + v) <= 1e-8 * (1 + size)
+    # resting on an unstable equilibrium (a start within 1e-100 of it grows too slowly to leave within the
+    # horizon) is not settling: a stable cycle elsewhere is then a right answer
+    at_rest = resting and np.max(np.linalg.eigvals(M).real) < 0
+    if resting and not at_rest:
+        orbit = orbits.find_orbit(system, x0=case.x0, mode=case.mode)
+        simulator_admits(orbit)
+        tally(name, f"reference stays on an unstable equilibrium ({case.kind}): find_orbit's cycle is admissible")
+        return
     # the last hundred of the reference's 1500 switches within a millionth of the run: Zeno (no sliding model)
     zeno = len(run.crossings) >= 1500 and run.crossings[-1].t - run.crossings[-100].t < 1e-6 * run.crossings[-1].t
     diverging = size > 1e4 * (1 + np.linalg.norm(case.x0))
