@@ -62,7 +62,7 @@ def print_table(rows: list[Row]) -> None:
     print("-" * len(head))
     for r in rows:
         target = fmt(r.target) if r.target is not None else "-"
-        print(f"{r.name:58s} {fmt(r.ours):>10s} {fmt(r.baseline):>10s} {r.ratio:>7.1f}x {target:>10s} {r.met:>4s}  "
+        print(f"{r.name:58s} {fmt(r.ours):>10s} {fmt(r.baseline):>10s} {_ratio(r.ratio):>8s} {target:>10s} {r.met:>4s}  "
               f"{r.baseline_name}{'; ' + r.note if r.note else ''}")
 
 
@@ -73,3 +73,8 @@ def save(rows: list[Row], path: Path) -> None:
         w.writeheader()
         for r in rows:
             w.writerow({**asdict(r), "ratio": r.ratio, "met": r.met})
+
+
+def _ratio(ratio: float) -> str:
+    """×-ratio with one decimal, or two significant digits below 1 (where we are slower than the baseline)."""
+    return f"{ratio:.1f}x" if ratio >= 1 else f"{ratio:.2g}x"

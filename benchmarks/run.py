@@ -13,12 +13,13 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bench_continuation  # noqa: E402
 import bench_engine  # noqa: E402
 import bench_jit  # noqa: E402
+import bench_series  # noqa: E402
 import bench_shen_wang  # noqa: E402
 from common import print_table, save  # noqa: E402
 
 
 def main() -> None:
-    rows = bench_engine.run() + bench_continuation.run() + bench_shen_wang.run() + bench_jit.run()
+    rows = bench_engine.run() + bench_continuation.run() + bench_shen_wang.run() + bench_series.run() + bench_jit.run()
     print_table(rows)
     out = Path("out") / "benchmarks.csv"
     save(rows, out)

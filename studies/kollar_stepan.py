@@ -35,6 +35,10 @@ SYSTEM = kollar_stepan()
 LINEAR = kollar_stepan(backlash=False, name="kollar_stepan_linear")
 EXAMPLES = [(0.2, 0.05), (5.0, 0.5)]
 QUIET = dict(progress=False)
+PERIOD_LIMIT = 30.0
+"""The homoclinic end of a P-branch: the period passes 30× its value at P = 2 (12–25 s). At D = 0.1 the
+branch creeps towards P_h with ever smaller steps from a period of about 15 s on, so a larger limit spends
+thousands of points there; at D = 0.2 and 0.5 the limits 30 and 200 give the same P_h to all digits."""
 
 
 def params(P, D):
@@ -211,7 +215,7 @@ def section_orbits(out: Path) -> list[str]:
 def cycle_branch(P, D, parameter="P"):
     o = symmetric_cycle(P, D)
     bounds = (P0() * 1.0001, 20.0) if parameter == "P" else (0.001, 3.0)
-    return orbits.continuation(o, parameter, bounds, period_limit=200.0, amplitude_growth=100.0, **QUIET)
+    return orbits.continuation(o, parameter, bounds, period_limit=PERIOD_LIMIT, amplitude_growth=100.0, **QUIET)
 
 
 def stability_loss(D, lo, hi, steps: int, scan: int = 6) -> float:
@@ -249,7 +253,7 @@ def section_fig2(out: Path, Ds, bisections: int, scan: int = 6) -> list[str]:
         entry = {"D": D, "P_homoclinic": np.nan, "P_blowup": np.nan, "P_border_unstable": np.nan, "stops": ""}
         try:
             orbit = at_value(base, "D", D)
-            b = orbits.continuation(orbit, "P", (P0() * 1.0001, 20.0), period_limit=200.0, amplitude_growth=100.0, **QUIET)
+            b = orbits.continuation(orbit, "P", (P0() * 1.0001, 20.0), period_limit=PERIOD_LIMIT, amplitude_growth=100.0, **QUIET)
             for e in b.events:
                 if e.kind == "homoclinic":
                     entry["P_homoclinic"] = e.value
