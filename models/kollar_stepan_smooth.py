@@ -22,6 +22,28 @@ The equations of motion are those of :func:`orbits.models.kollar_stepan.derivati
 in one non-affine mode ``smooth`` (integrated with CVODES). Periodic orbits are found on the
 Poincaré section φ = 0 crossed upwards: event ``section`` (guard φ, direction +1) with the identity
 transition ``smooth → smooth``, so a simple cycle is the one-segment signature [("smooth", "section")].
+
+A second family, :func:`kollar_stepan_corner`, smooths only the corners and keeps the dead zone exactly
+flat: with t = u/w,
+
+    ρ_w(u) = 0 (u ≤ −w),   w (1 + t)³ (3 − t) / 16 (|u| < w),   u (u ≥ w),
+    R_w(Δ) = s [ρ_w(Δ − r0) − ρ_w(−Δ − r0)]          (w < r0).
+
+The blend is the quartic Hermite interpolant that matches value, slope and curvature of the ramp at both
+joints, ρ_w' = (1 + t)² (2 − t)/4 ∈ [0, 1] and ρ_w'' = 3 (1 − t²)/(4 w) ≥ 0, so R_w is C², odd,
+non-decreasing and convex on Δ > 0, with 0 ≤ R_w − R_s ≤ 3 s w/16 (at Δ = ±r0). C² rather than C¹
+because the solvers differentiate the CVODES flow maps twice (IPOPT's constraint Jacobian and the
+continuation's parameter derivative take derivatives of the flow's own Jacobian): with the C¹ quadratic
+blend s (u + w)²/(4w) the field's second derivative jumps by s/(2w) at the joints, the second-order
+sensitivity equations get a discontinuous right-hand side there, and CVODES stalls (steps of 1e-18 s).
+
+What it keeps: R_w = 0 exactly for |Δ| ≤ r0 − w, so the segment of equilibria survives as {φ = 0,
+|Δ| ≤ r0 − w}, each with the exact model's free-zone eigenvalues (the blend starts with zero slope).
+And a scaling law: Δ enters the equations only through R (they are linear in (φ, Δ̇, φ̇, R) with no
+constant term), and s ρ_w(Δ − r0) = w s ρ_1((Δ − r0)/w); so where the left ramp is zero (Δ > −r0 + w
+before the map and after it) the flow of the model of width w maps onto that of width λw by
+z ↦ c + λ (z − c), c = (0, r0, 0, 0), with time unchanged. An orbit that stays near one corner would
+exist for every width, with its amplitude ∝ w and its period and multipliers independent of w.
 """
 
 from __future__ import annotations
@@ -74,38 +96,50 @@ def kollar_stepan_smooth(P: float = 1.0, D: float = 0.2, width: float = 1e-4, na
 
 # ---------------------------------------------------------------------------------------------- corners
 CORNER_ZONES = ("left", "blend_left", "free", "blend_right", "right")
-"""The modes of :func:`kollar_stepan_corner`, in increasing Δ."""
+"""The modes of :func:`kollar_stepan_corner`, in increasing Δ; their borders are Δ = ∓(r0 ± w)."""
 
 
 def corner_blend(u, width):
-    """ρ_w(u) = w (1 + u/w)³ (3 − u/w) / 16 on |u| < w: the C² blend of the ramp u⁺ (CasADi or numbers)."""
+    """ρ_w(u) = w (1 + u/w)³ (3 − u/w) / 16, the blend of the ramp u⁺ on |u| < w (CasADi or numbers)."""
     t = u / width
     return width * (1 + t) ** 3 * (3 - t) / 16
 
 
 def corner_ramp(u, width):
-    """The corner-smoothed ramp: 0 for u ≤ −w, :func:`corner_blend` for |u| < w, u for u ≥ w (CasADi)."""
+    """ρ_w(u): 0 for u ≤ −w, :func:`corner_blend` for |u| < w, u for u ≥ w (a CasADi expression)."""
     return ca.if_else(u <= -width, 0, ca.if_else(u >= width, u, corner_blend(u, width)))
 
 
 def corner_force(Delta, s, r0, width):
-    """R_w(Δ) = s [ρ_w(Δ − r0) − ρ_w(−Δ − r0)] with the corner ramp (CasADi; one global C² expression)."""
+    """R_w(Δ) = s [ρ_w(Δ − r0) − ρ_w(−Δ − r0)] with the corner ramp (one global C² CasADi expression)."""
     return s * (corner_ramp(Delta - r0, width) - corner_ramp(-Delta - r0, width))
+
+
+def corner_zone(Delta: float, width: float, r0: float = LAB["r0"]) -> str:
+    """The mode of :func:`kollar_stepan_corner` for an elongation (its borders belong to the outer zone)."""
+    borders = (-r0 - width, -r0 + width, r0 - width, r0 + width)
+    return CORNER_ZONES[sum(Delta > b for b in borders[:2]) + sum(Delta >= b for b in borders[2:])]
 
 
 def kollar_stepan_corner(P: float = 1.0, D: float = 0.2, width: float = 5e-5, name: str = "kollar_stepan_corner",
                          **physical) -> HybridSystem:
-    """The balancing system with the corner-smoothed spring of width ``width`` [m] (w < r0), as a hybrid
-    system of five belt zones: ``free`` (|Δ| ≤ r0 − w, R = 0), ``blend_right`` / ``blend_left``
-    (r0 − w < ±Δ < r0 + w, R = ±s ρ_w(±Δ − r0)) and ``right`` / ``left`` (±Δ ≥ r0 + w, R = s (Δ ∓ r0)).
+    """The balancing system with the corner-smoothed spring (module docstring) of width ``width`` [m] < r0,
+    as a hybrid system of the five zones :data:`CORNER_ZONES`: ``free`` (|Δ| ≤ r0 − w, R = 0),
+    ``blend_right`` and ``blend_left`` (r0 − w < ±Δ < r0 + w), ``right`` and ``left`` (±Δ ≥ r0 + w,
+    R = s (Δ ∓ r0)).
 
-    The field is C² across every zone border, so the events only split the orbit where the formula
-    changes (identity transitions, identity saltation); the free and spring zones are affine and flow
-    exactly, the blend zones (quartic in Δ) are integrated by CVODES. Events ``enter_blend_right`` /
-    ``leave_blend_right`` (Δ crossing r0 − w up / down), ``enter_right`` / ``leave_right`` (Δ crossing
-    r0 + w), and their mirror images ``enter_blend_left`` / ``leave_blend_left`` (−Δ crossing r0 − w up /
-    down) and ``enter_left`` / ``leave_left`` (−Δ crossing r0 + w). Parameters P, D and ``width``;
-    the physical constants are fixed numbers as in :func:`kollar_stepan_smooth`.
+    The field is C² across every border, so the zones only split an orbit where the formula of R changes:
+    identity transitions and identity saltation. The free and spring zones are affine and flow exactly;
+    the blend zones are integrated by CVODES and carry the global field :func:`corner_force`, which is
+    the quartic inside them — so a trial duration of the solver that overshoots a blend zone (IPOPT
+    pushes every duration up to at least 0.01 s at its start) stays on the true field instead of following
+    the quartic, which turns over at u = 2w and diverges like −u⁴ beyond.
+
+    Events, for the right corner: ``enter_blend_right`` / ``leave_blend_right`` (Δ crossing r0 − w up /
+    down) and ``enter_right`` / ``leave_right`` (Δ crossing r0 + w up / down); for the left corner the
+    same with −Δ: ``enter_blend_left`` / ``leave_blend_left``, ``enter_left`` / ``leave_left``. Parameters
+    P, D and ``width``; the physical constants are fixed numbers as in :func:`kollar_stepan_smooth` (and
+    for the same reason: three parameters keep CVODES's parameter sensitivities forward).
     """
     values = {**LAB, **physical}
     sys = HybridSystem(("phi", "Delta", "dphi", "dDelta"), {"P": P, "D": D, "width": width}, name=name)
@@ -113,9 +147,6 @@ def kollar_stepan_corner(P: float = 1.0, D: float = 0.2, width: float = 5e-5, na
     p = sys.params
     s, r0, w = values["s"], values["r0"], p.width
     symbols, Delta_dd, phi_dd = derivation()
-    # the blend modes carry the global field, which is the quartic inside their zone: a trial duration of the
-    # solver that overshoots the zone (IPOPT pushes every duration to at least 0.01 s) stays on the true field
-    # instead of following the quartic, which turns over and diverges beyond |u| = 3w
     blend = corner_force(Delta, s, r0, w)
     forces = dict(zip(CORNER_ZONES, (s * (Delta + r0), blend, 0, blend, s * (Delta - r0))))
     for zone, R in forces.items():

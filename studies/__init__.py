@@ -26,7 +26,8 @@ STUDIES = (
                                      "fig7_x2_sets2_3.png", "fig8_x2_set4.png", "fig8_x2_set4_log.png", "chart_bc.png",
                                      "chart_roots.png", "fig_fourth_order.png")),
     Study("kollar_stepan", "Kollár & Stépán — balancing through a belt with backlash (continuous time)", "kollar_stepan",
-          "summary.md", ("linear_chart.png", "cycle_P1_D0.2.png", "cycle_P5_D0.5.png", "fig2.png", "smoothed.png")),
+          "summary.md", ("linear_chart.png", "cycle_P1_D0.2.png", "cycle_P5_D0.5.png", "fig2.png", "smoothed.png",
+                                 "smoothed_corner.png")),
     Study("kollar_stepan_sampled", "Kollár & Stépán — sampled-data control: delayed chart and the chaos question",
           "kollar_stepan", "summary_sampled.md", ("delayed_chart.png", "fig3_attractors.png")),
 )

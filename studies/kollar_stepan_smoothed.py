@@ -13,6 +13,13 @@ The backlash spring of eq. (4) is replaced by R_w(Δ) = s w [softplus((Δ − r0
   amplitude, period and multipliers, and what the equilibrium does beyond (an implicit-Runge–Kutta run
   from a point of the large cycle).
 
+Section 5b does the same for a smoothing of the corners only, which keeps the dead zone exactly flat
+(:func:`orbits.models.kollar_stepan_smooth.kollar_stepan_corner`, widths w ≪ r0): the segment of equilibria
+survives with the exact model's eigenvalues, so there is no Hopf point; the stable cycle at P = 1 is followed
+down to its homoclinic point P_h(w) by solving it at prescribed periods (:func:`solve_cycle`), with P_h(w) the
+fitted limit of P(T) (:func:`homoclinic_limit`), watching for a fold and for multipliers outside the unit
+circle; and motions started near a corner are followed to see whether any stays there (:func:`local_search`).
+
 Imported by ``studies/kollar_stepan.py`` (section 5 of its summary).
 """
 
@@ -32,8 +39,10 @@ from scipy.optimize import brentq  # noqa: E402
 from study_tools import finish  # noqa: E402
 
 import orbits  # noqa: E402
+from orbits.functions import functions_of  # noqa: E402
 from orbits.models.kollar_stepan import LAB, P0, kollar_stepan  # noqa: E402
-from orbits.models.kollar_stepan_smooth import SIGNATURE, kollar_stepan_smooth  # noqa: E402
+from orbits.models.kollar_stepan_smooth import SIGNATURE, corner_force, corner_zone, kollar_stepan_corner, kollar_stepan_smooth  # noqa: E402
+from orbits.shooting import nodes_for  # noqa: E402
 
 R0 = LAB["r0"]
 D_FIXED, P_FIXED = 0.2, 1.0
@@ -128,15 +137,11 @@ def measures(orbit: orbits.Orbit, n: int = 1500) -> dict[str, float]:
 
 
 def decay_ratio(w: float, x0: np.ndarray, P: float = P_FIXED, D: float = D_FIXED) -> float:
-    """max |z| over the last third of a Radau run from x0 over the max over its first third (SciPy, with
-    the CasADi Jacobian: an independent integrator for the stiff smoothed system, whose motor damping gives
-    λ ≈ −2.7e3 s⁻¹). The run lasts 25/|α| s (at least 30 s), α the slowest decay rate of z = 0, so a
-    return to z = 0 gives a ratio below about e^{−8}; a cycle in between would keep it near 1."""
-    p = SMOOTH.param_values(params(P, D, w))
+    """max |z| over the last third of a Radau run (:func:`radau`) from x0 over the max over its first third.
+    The run lasts 25/|α| s (at least 30 s), α the slowest decay rate of z = 0, so a return to z = 0 gives a
+    ratio below about e^{−8}; a cycle in between would keep it near 1."""
     t_end = max(30.0, 25.0 / abs(max_re(P, D, w)))
-    f = ca.Function("f", [SMOOTH.x, SMOOTH.p], [SMOOTH.mode("smooth").rhs])
-    sol = solve_ivp(lambda t, x: np.array(f(x, p)).ravel(), (0.0, t_end), x0, method="Radau", rtol=1e-9, atol=1e-12,
-                    jac=lambda t, x: np.array(_JAC(x, p)))
+    sol = radau(SMOOTH, "smooth", x0, SMOOTH.param_values(params(P, D, w)), t_end, rtol=1e-9, atol=1e-12)
     size = np.max(np.abs(sol.y), axis=0)
     return float(size[sol.t > 2 * t_end / 3].max() / size[sol.t < t_end / 3].max())
 
@@ -193,7 +198,8 @@ def _dense_branch(start: orbits.Orbit, w_star: float, quick: bool) -> tuple[orbi
 
 
 def section_smoothed(out: Path, quick: bool) -> list[str]:
-    """Section 5 (see the module docstring): writes smoothed_cycles.csv, smoothed_branch.csv, smoothed.png."""
+    """Section 5 (see the module docstring): writes smoothed_cycles.csv, smoothed_branch.csv, smoothed.png, and
+    through :func:`section_corner` the corner smoothing's smoothed_corner*.csv and smoothed_corner.png."""
     P_h, P_h_source = reference_P_h(out)
     exact = orbits.find_orbit(kollar_stepan(), x0=[0.01, 0.0, 0.0, 0.0], mode="free", params={"P": P_FIXED, "D": D_FIXED})
     w_star = hopf_width()
@@ -243,7 +249,7 @@ def section_smoothed(out: Path, quick: bool) -> list[str]:
     _figure(out, df, branch_df, orbits_for_plot, P_h, fit)
     crossings = {"P_h": hopf_width(P_h), "P0": hopf_width(P0() * (1 + 1e-3)),
                  "fall": max_re(P_FIXED, D_FIXED, min(WIDTHS[quick]) * R0)}
-    return _lines(df, fit, P_h, P_h_source, branch, crossings)
+    return _lines(df, fit, P_h, P_h_source, branch, crossings) + section_corner(out, quick, exact, P_h, P_h_source)
 
 
 def _figure(out: Path, df: pd.DataFrame, branch_df: pd.DataFrame, cycles: dict, P_h: float, fit: dict) -> None:
@@ -344,7 +350,8 @@ def _lines(df: pd.DataFrame, fit: dict, P_h: float, P_h_source: str, branch: orb
 
 
 def claims_smoothed(out: Path) -> list[tuple[str, str, str]]:
-    """The paper's §3.2 statement beside what smoothed_cycles.csv and smoothed_branch.csv hold."""
+    """The paper's §3.2 statements beside what smoothed_cycles.csv and smoothed_branch.csv hold (softplus),
+    and the corner smoothing's row (:func:`claims_corner`)."""
     df = pd.read_csv(out / "smoothed_cycles.csv")
     branch = pd.read_csv(out / "smoothed_branch.csv")
     fit = fits(df, branch)
@@ -386,4 +393,362 @@ def claims_smoothed(out: Path) -> list[tuple[str, str, str]]:
          + f"; no Hopf point (z = 0 always unstable) for w ≤ {sm[sm['P_hopf'].isna()]['width_over_r0'].max():g} r0",
          "P_hopf(w) → P_h as w → 0" if hopf_to_Ph else
          "no convergence: P_hopf(w) ∝ R_w'(0) ∝ e^{−r0/w} falls through P_h and below P0; a smoothing artefact"),
+        claims_corner(out),
     ]
+
+
+# ------------------------------------------------------------------ 5b. corner smoothing with a flat dead zone
+CORNER = kollar_stepan_corner()
+CORNER_WIDTHS = {True: (0.04, 0.02, 0.01), False: (0.07, 0.05, 0.035, 0.025, 0.0175, 0.0125, 0.00875, 0.00625)}
+"""The widths w/r0 of the corner smoothing (quick, full): all below the exact cycle's 0.1 r0 penetration past
+the border near P_h, so that every cycle of the table runs through all five zones."""
+BRANCH_PERIODS = {True: (1.5, 2.0, 2.5, 3.0, 3.5), False: tuple(np.arange(1.25, 4.51, 0.25))}
+"""The prescribed periods [s] of the cycles solved on the way from P = 1 to the homoclinic point."""
+FIT_FROM = 2.0
+"""Cycles of period ≥ this [s] enter the fit of the homoclinic limit."""
+LOCAL_WIDTH = 0.05
+LOCAL_P = {True: (0.4, 1.0), False: (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0, 1.5)}
+LOCAL_STARTS = {True: 3, False: 12}
+"""The search for corner-local motions: at w = LOCAL_WIDTH r0 (the scaling law makes one width stand for all),
+these P [N·m] and this many random starts near the right corner at each."""
+
+
+def free_fall_rate() -> float:
+    """λ_u, the unstable eigenvalue of the free zone (slack belt, R = 0): the pendulum falling on its
+    uncontrolled cart, λ_u = √(6 g (M + m) / (l (4M + m))), the same at every equilibrium of the segment."""
+    A, _ = functions_of(CORNER).affine_parts("free")(CORNER.param_values())
+    return float(np.max(np.linalg.eigvals(A).real))
+
+
+def corner_guess(exact: orbits.Orbit, w: float) -> tuple[orbits.Signature, np.ndarray, np.ndarray]:
+    """The exact cycle cut where Δ crosses the corner model's borders ±(r0 ± w): signature, segment start
+    states and durations, a guess for the corner cycle of width w (w below the exact cycle's penetration past
+    r0). Each exact segment starts on a border Δ = ±r0 with speed Δ̇ ≠ 0; each of r0 ± w is crossed nearby,
+    ahead of it (in time) if the motion heads for that level and behind it if not: Brent's method on
+    Δ(t) − level, in a bracket grown by 1.5× from w/(2|Δ̇|) until it holds the nearest crossing."""
+    cuts = []
+    for t0, x in zip(exact.start_times, exact.states):
+        for level in np.sign(x[1]) * R0 + np.array([-w, w]):
+            def gap(t, level=level):
+                return exact(t)[1] - level
+            ahead, a, b = np.sign((level - x[1]) * x[3]), 0.0, 0.5 * w / abs(x[3])
+            while np.sign(gap(t0 + ahead * b)) == np.sign(gap(t0)):
+                a, b = b, 1.5 * b
+            cuts.append(brentq(gap, *sorted((t0 + ahead * a, t0 + ahead * b)), xtol=1e-15))
+    cuts = np.sort(np.mod(cuts, exact.period))
+    ends = np.append(cuts[1:], cuts[0] + exact.period)
+    zones = [corner_zone(exact(0.5 * (a + b))[1], w) for a, b in zip(cuts, ends)]
+    events = [next(tr.event for tr in CORNER.transitions_from(z) if tr.to == after)
+              for z, after in zip(zones, zones[1:] + zones[:1])]
+    return orbits.Signature(list(zip(zones, events))), exact(cuts), ends - cuts
+
+
+def solve_cycle(system: orbits.HybridSystem, signature: orbits.Signature, states: np.ndarray, durations: np.ndarray,
+                p: np.ndarray, period: float | None = None, nodes: tuple[int, ...] | None = None,
+                arcs: list[np.ndarray] | None = None, tol: float = 1e-10, max_iter: int = 15) -> orbits.Orbit:
+    """Newton's method on the shooting equations F(z, p) = 0 of ``signature`` with ``nodes`` sub-arcs per
+    segment (default :func:`orbits.shooting.nodes_for` of the guess; z: the sub-arc start states, then the
+    durations, :func:`orbits.shooting_problem`), from the guess ``states``, ``durations`` — and ``arcs``
+    (each segment's sub-arc start states) when they fit ``nodes``; otherwise the interior ones are flowed
+    from the segment starts, which amplifies the guess's error by up to e^{λ_u T_k} in a free segment.
+
+    With ``period``, P is one more unknown and Σ_k T_k = period one more equation: the bordered system
+    [[F_z, F_P], [e_T, 0]] (δz, δP) = −(F, Σ T_k − period), F_P by a forward difference (step 1e-6 P),
+    refreshed while ‖F‖ > 1e-6 and kept below (a chord in that one column once the iterates are close,
+    saving an evaluation of F per step).
+    Near a homoclinic point the period is the good parameter of the branch and P is not (it converges
+    while T → ∞), which is why the cycles are solved at prescribed periods. ``tol`` is CVODES's noise
+    floor of the residual. The orbit is not verified here (see :func:`radau_return`)."""
+    p = np.array(p, dtype=float)
+    iP = system.params.index("P")
+    problem = orbits.shooting_problem(system, signature, nodes or nodes_for(system, signature, durations, p))
+    fits = arcs is not None and tuple(len(a) for a in arcs) == problem.nodes
+    z = np.concatenate([np.ravel(np.vstack(arcs)), durations]) if fits else problem.pack(states, durations, p)
+    times = slice(problem.n_nodes * problem.n, None)
+    border = np.zeros(z.size)
+    border[times] = 1.0
+    F_P = None
+    for _ in range(max_iter):
+        F, J = problem.residual(z, p)
+        gap = np.sum(z[times]) - period if period is not None else 0.0
+        if max(np.max(np.abs(F)), abs(gap)) <= tol:
+            states, durations = problem.unpack(z)
+            return orbits.Orbit(system, signature, states, durations, p, float(np.max(np.abs(F))), problem.node_states(z))
+        if period is None:
+            z = z - np.linalg.solve(J, F)
+            continue
+        if F_P is None or np.max(np.abs(F)) > 1e-6:
+            q = p.copy()
+            q[iP] *= 1 + 1e-6
+            F_P = (problem.residual(z, q)[0] - F) / (q[iP] - p[iP])
+        step = np.linalg.solve(np.block([[J, F_P[:, None]], [border[None, :], np.zeros((1, 1))]]), -np.append(F, gap))
+        z, p[iP] = z + step[:-1], p[iP] + step[-1]
+    raise orbits.OrbitNotFound(f"Newton did not reach the residual {tol:g} in {max_iter} iterations "
+                               f"(period {period}, P = {p[iP]:.6g})", status="newton")
+
+
+def homoclinic_branch(start: orbits.Orbit, periods, rate: float) -> list[orbits.Orbit]:
+    """``start`` (at P = 1) and the cycles of its signature at the prescribed ``periods``: the first from
+    ``start`` with its durations stretched, each further one extrapolated from the two before it — the
+    durations linearly in T, P and the states linearly in u = e^{−λ_u T/2} (λ_u = ``rate``), the variable
+    in which the branch is smooth at the homoclinic end (:func:`homoclinic_limit`). All share the sub-arcs
+    that ``start`` stretched to the longest period needs."""
+    system, signature = start.system, start.signature
+    nodes = nodes_for(system, signature, start.durations * max(periods) / start.period, start.p)
+    branch = [start]
+    for T in periods:
+        last = branch[-1]
+        if len(branch) == 1:
+            branch.append(solve_cycle(system, signature, last.states, last.durations * T / last.period, last.p,
+                                      period=T, nodes=nodes))
+            continue
+        a = branch[-2]
+        s = (T - a.period) / (last.period - a.period)
+        u = [np.exp(-rate * t / 2) for t in (a.period, last.period, T)]
+        r = (u[2] - u[0]) / (u[1] - u[0])
+        states, p = (x + r * (y - x) for x, y in ((a.states, last.states), (a.p, last.p)))
+        arcs = [x + r * (y - x) for x, y in zip(a.arcs, last.arcs)]
+        durations = a.durations + s * (last.durations - a.durations)
+        branch.append(solve_cycle(system, signature, states, durations, p, period=T, nodes=nodes, arcs=arcs))
+    return branch
+
+
+def homoclinic_limit(branch: list[orbits.Orbit], rate: float) -> tuple[float, float]:
+    """(P_h, misfit): the homoclinic point as the limit of P(T) as T → ∞.
+
+    Near the homoclinic orbit the symmetric cycle passes twice per period (once at each corner, by the
+    symmetry z ↦ −z) close to an equilibrium at an end of the segment, whose unstable eigenvalue is
+    λ_u = ``rate``; each passage lasts (1/λ_u) ln(1/(P − P_h)) + O(1), so P − P_h = C₁ e^{−λ_u T/2} + C₂ e^{−λ_u T}
+    + ⋯. Least squares of that on the cycles of period ≥ FIT_FROM; the misfit is the largest residual [N·m]."""
+    T = np.array([o.period for o in branch])
+    P = np.array([o.params["P"] for o in branch])
+    keep = T >= FIT_FROM - 1e-9
+    A = np.column_stack([np.ones(keep.sum()), np.exp(-rate * T[keep] / 2), np.exp(-rate * T[keep])])
+    c = np.linalg.lstsq(A, P[keep], rcond=None)[0]
+    return float(c[0]), float(np.max(np.abs(A @ c - P[keep])))
+
+
+def delta_extremes(orbit: orbits.Orbit) -> tuple[float, float]:
+    """(min Δ, max Δ) over the orbit: Δ where Δ̇ = 0, by Brent's method in each segment whose ends have
+    Δ̇ of opposite signs (the turning points in the spring zones)."""
+    turns = [orbit(brentq(lambda t: orbit(t)[3], t0, t0 + T, xtol=1e-14))[1]
+             for t0, T, x, y in zip(orbit.start_times, orbit.durations, orbit.states, orbit.end_states) if x[3] * y[3] < 0]
+    return min(turns), max(turns)
+
+
+def cycle_row(orbit: orbits.Orbit) -> dict[str, float]:
+    """Period, P, peak-to-peak Δ, how far |Δ| passes r0, and the largest |μ| of one cycle."""
+    lo, hi = delta_extremes(orbit)
+    return {"P": orbit.params["P"], "period": orbit.period, "amplitude_Delta": hi - lo,
+            "penetration": max(hi, -lo) - R0, "max_abs_multiplier": float(np.max(np.abs(orbit.multipliers)))}
+
+
+def radau(system: orbits.HybridSystem, mode: str, x0: np.ndarray, p: np.ndarray, t_end: float, rtol: float,
+          atol: float = 1e-14, events=None):
+    """SciPy's Radau on the field of one mode with its CasADi Jacobian: an implicit integrator for these
+    stiff fields (the motor damping gives λ ≈ −2.7e3 s⁻¹), independent of CVODES."""
+    fns = functions_of(system)
+    f, jac = fns.rhs(mode), fns.jacobian(mode)
+    return solve_ivp(lambda t, x: f(x, p)[0], (0.0, t_end), x0, method="Radau", rtol=rtol, atol=atol,
+                     jac=lambda t, x: jac(x, p)[0], events=events, dense_output=events is not None)
+
+
+def radau_return(orbit: orbits.Orbit) -> float:
+    """max |z(T) − z(0)| / max |z(0)| over one period of the global C² field (that of the blend modes) from
+    the orbit's start, by :func:`radau` at rtol 1e-9: the shooting solution is an orbit of the smoothed ODE
+    itself, not only of its five-zone decomposition."""
+    x0 = orbit.states[0]
+    end = radau(CORNER, "blend_right", x0, orbit.p, orbit.period, rtol=1e-9).y[:, -1]
+    return float(np.max(np.abs(end - x0)) / np.max(np.abs(x0)))
+
+
+def corner_exit(P: float, x0: np.ndarray, t_end: float = 5.0) -> str:
+    """Where the motion from x0 near the right corner goes (w = LOCAL_WIDTH r0, D = 0.2, Radau on the global
+    field): ``"crossed"`` (it reached the left corner's blend zone, Δ = −(r0 − w), without coming back to
+    the right one after leaving it by more than 2w), ``"returned"`` (it came back first) or ``"stayed"``
+    (neither within t_end s). A motion that keeps near one corner — a corner-local cycle, or its basin —
+    would show as ``"returned"`` or ``"stayed"``."""
+    w = LOCAL_WIDTH * R0
+
+    def left_corner(t, x):
+        return x[1] + R0 - w
+    left_corner.terminal, left_corner.direction = True, -1
+    sol = radau(CORNER, "blend_right", x0, CORNER.param_values(params(P, D_FIXED, w)), t_end, rtol=1e-8,
+                events=left_corner)
+    D = sol.sol(np.linspace(0.0, sol.t[-1], 4000))[1]
+    away = np.flatnonzero(D < R0 - 3 * w)
+    if away.size and np.any(D[away[0]:] > R0 - w):
+        return "returned"
+    return "crossed" if sol.status == 1 else "stayed"
+
+
+def local_search(quick: bool, seed: int = 5) -> pd.DataFrame:
+    """:func:`corner_exit` from random states within a few w of the right corner: Δ − r0 uniform in
+    ±1.5 w, and φ, φ̇, Δ̇ normal with the proportions of the cycle at P = 1 (10, 60 and 10 w per metre)."""
+    rng = np.random.default_rng(seed)
+    w = LOCAL_WIDTH * R0
+    rows = []
+    for P in LOCAL_P[quick]:
+        for k in range(LOCAL_STARTS[quick]):
+            x0 = np.array([10 * w * rng.normal(), R0 + w * rng.uniform(-1.5, 1.5), 60 * w * rng.normal(),
+                           10 * w * rng.normal()])
+            rows.append({"P": P, "start": k, "width_over_r0": LOCAL_WIDTH, "outcome": corner_exit(P, x0)})
+    return pd.DataFrame(rows)
+
+
+def section_corner(out: Path, quick: bool, exact: orbits.Orbit, P_h: float, P_h_source: str) -> list[str]:
+    """Section 5b: the corner smoothing (``kollar_stepan_corner``) for CORNER_WIDTHS; writes
+    smoothed_corner.csv (one row per width, the exact model as width 0), smoothed_corner_branch.csv (every
+    cycle solved), smoothed_corner_local.csv (the corner-local search) and smoothed_corner.png."""
+    rate = free_fall_rate()
+    periods = BRANCH_PERIODS[quick]
+    branches = {0.0: homoclinic_branch(exact, periods, rate)}
+    for f in CORNER_WIDTHS[quick]:
+        w = f * R0
+        signature, states, durations = corner_guess(exact, w)
+        start = solve_cycle(CORNER, signature, states, durations, CORNER.param_values(params(P_FIXED, D_FIXED, w)))
+        branches[f] = homoclinic_branch(start, periods, rate)
+    rows, points = [], []
+    for f, branch in branches.items():
+        cycles = [cycle_row(o) for o in branch]
+        points += [{"width_over_r0": f, **c} for c in cycles]
+        P_hw, misfit = homoclinic_limit(branch, rate)
+        rows.append({"width_over_r0": f, "P_h": P_hw, "P_h_misfit": misfit,
+                     "P_decreasing_in_T": bool(np.all(np.diff([c["P"] for c in cycles]) < 0)),
+                     "branch_max_abs_multiplier": max(c["max_abs_multiplier"] for c in cycles),
+                     "signature_segments": len(branch[0].signature),
+                     "radau_return": radau_return(branch[0]) if f > 0 else np.nan,
+                     **{f"P1_{k}": v for k, v in cycles[0].items() if k != "P"}})
+    df = pd.DataFrame(rows)
+    df["shift"] = df["P_h"].iloc[0] - df["P_h"]
+    df.to_csv(out / "smoothed_corner.csv", index=False)
+    points = pd.DataFrame(points)
+    points.to_csv(out / "smoothed_corner_branch.csv", index=False)
+    local = local_search(quick)
+    local.to_csv(out / "smoothed_corner_local.csv", index=False)
+    _corner_figure(out, df, points)
+    return _corner_lines(df, local, rate, P_h, P_h_source)
+
+
+def corner_fits(df: pd.DataFrame) -> dict:
+    """Power laws over the widths of smoothed_corner.csv: the shift P_h − P_h(w) ∝ w^k_shift (least squares
+    over all widths) with the local exponents d ln(shift)/d ln w between neighbouring widths (``k_local``,
+    from the widest pair to the narrowest), and the period error at P = 1, |T(w) − T| ∝ w^k_period."""
+    sm, exact = df[df["width_over_r0"] > 0].sort_values("width_over_r0"), df[df["width_over_r0"] == 0].iloc[0]
+    w, shift = sm["width_over_r0"].to_numpy(), sm["shift"].to_numpy()
+    return {"k_shift": power_fit(w, shift)[0], "k_local": (np.diff(np.log(shift)) / np.diff(np.log(w)))[::-1],
+            "k_period": power_fit(w, (sm["P1_period"] - exact["P1_period"]).abs())[0]}
+
+
+def _corner_figure(out: Path, df: pd.DataFrame, points: pd.DataFrame) -> None:
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    ax = axes.ravel()
+    widths = df["width_over_r0"].to_numpy()
+    colours = dict(zip(widths, plt.cm.viridis(np.linspace(0.0, 0.85, len(widths)))))
+    colours[0.0] = "k"
+    u = R0 + np.linspace(-1.5, 1.5, 601) * widths.max() * R0
+    ax[0].plot(u * 1e3, LAB["s"] * np.maximum(u - R0, 0.0), "k-", lw=1.4, label="exact, eq. (4)")
+    for f in widths[1:]:
+        R = np.array(ca.DM(corner_force(ca.DM(u), LAB["s"], R0, f * R0))).ravel()
+        ax[0].plot(u * 1e3, R, color=colours[f], lw=0.9, label=f"w = {f:g} r0")
+    ax[0].legend(fontsize=7)
+    finish_axes(ax[0], "Δ [mm]", "belt force R [N]", "the corner smoothing near Δ = r0 (zero up to r0 − w)")
+    for f in widths:
+        b = points[points["width_over_r0"] == f]
+        label = "exact" if f == 0 else f"w = {f:g} r0"
+        ax[1].semilogy(b["P"], b["period"], "o-", color=colours[f], ms=3, lw=0.9, label=label)
+        ax[1].axvline(df.loc[df["width_over_r0"] == f, "P_h"].iloc[0], color=colours[f], ls=":", lw=0.8)
+        ax[3].semilogy(b["P"], b["max_abs_multiplier"], "o-", color=colours[f], ms=3, lw=0.9, label=label)
+    ax[1].legend(fontsize=7)
+    finish_axes(ax[1], "P [N·m]  (D = 0.2 N·m·s)", "period [s]", "the stable cycle from P = 1 to its homoclinic point "
+                "P_h(w) (dotted)")
+    sm = df[df["width_over_r0"] > 0]
+    ax[2].loglog(sm["width_over_r0"], sm["shift"], "bo-", ms=4, label="P_h − P_h(w)")
+    g = np.geomspace(sm["width_over_r0"].min(), sm["width_over_r0"].max(), 20)
+    narrowest = sm.loc[sm["width_over_r0"].idxmin()]
+    for k, style in ((2, "r--"), (1, "g:")):
+        ax[2].loglog(g, narrowest["shift"] * (g / narrowest["width_over_r0"]) ** k, style, lw=1, label=f"slope {k}")
+    ax[2].legend(fontsize=7)
+    finish_axes(ax[2], "smoothing width w / r0", "P_h − P_h(w) [N·m]", "the band P_h(w) < P < P_h with a spurious "
+                "stable cycle")
+    ax[3].axhline(1.0, color="r", lw=1, label="|μ| = 1")
+    ax[3].legend(fontsize=7)
+    finish_axes(ax[3], "P [N·m]", "largest |μ| (dimensionless)", "multipliers along each branch: no unstable cycle")
+    finish(fig, out / "smoothed_corner.png")
+
+
+def _corner_lines(df: pd.DataFrame, local: pd.DataFrame, rate: float, P_h: float, P_h_source: str) -> list[str]:
+    exact = df[df["width_over_r0"] == 0].iloc[0]
+    fit = corner_fits(df)
+    lines = ["### 5b. Smoothing only the corners: the dead zone kept flat", "",
+             "R_w(Δ) = s [ρ_w(Δ − r0) − ρ_w(−Δ − r0)] with ρ_w(u) = 0 for u ≤ −w, w (1 + u/w)³ (3 − u/w)/16 for |u| < w, "
+             "u for u ≥ w (`kollar_stepan_corner`: C², exactly zero for |Δ| ≤ r0 − w, error ≤ 3 s w/16 at the corners; "
+             "a hybrid system of five zones, exact flows in the affine ones, CVODES in the two blend zones). The segment "
+             "of equilibria survives as |Δ| ≤ r0 − w, and every equilibrium has the free-zone eigenvalues of the exact "
+             f"model for every P and w (the blend starts with zero slope), among them λ_u = {rate:.5g} s⁻¹: no "
+             "equilibrium changes stability anywhere, so no Hopf point exists to give birth to small cycles. The stable "
+             "cycle at P = 1 N·m (guess: the exact cycle cut at the new borders) is followed to its homoclinic point by "
+             "solving it at prescribed periods T (P an unknown), and P_h(w) = lim P(T) is fitted as "
+             "P_h + C₁ e^{−λ_u T/2} + C₂ e^{−λ_u T} (two passages near an end of the segment per period) on T ≥ "
+             f"{FIT_FROM:g} s. The same on the exact model gives P_h = {exact['P_h']:.7g} N·m, against {P_h:.7g} N·m "
+             f"from the continuation ({P_h_source}).", "",
+             "| w / r0 | period at P = 1 [s] | peak-to-peak Δ at P = 1 [mm] | max |Δ| − r0 at P = 1 [µm] | largest |μ| "
+             "at P = 1 | P_h(w) [N·m] (fit misfit) | P_h − P_h(w) [N·m] | P(T) decreasing, largest |μ| on the branch | "
+             "Radau return error at P = 1 |", "|---|---|---|---|---|---|---|---|---|"]
+    for _, r in df.iterrows():
+        lines.append(f"| {'0 (exact)' if r['width_over_r0'] == 0 else f'{r.width_over_r0:g}'} | {r['P1_period']:.6g} | "
+                     f"{r['P1_amplitude_Delta'] * 1e3:.5g} | {r['P1_penetration'] * 1e6:.4g} | "
+                     f"{r['P1_max_abs_multiplier']:.3g} | {r['P_h']:.7g} ({r['P_h_misfit']:.0e}) | {r['shift']:.4g} | "
+                     f"{'yes' if r['P_decreasing_in_T'] else 'no'}, {r['branch_max_abs_multiplier']:.3g} | "
+                     f"{'—' if r['width_over_r0'] == 0 else f'{r.radau_return:.0e}'} |")
+    sm = df[df["width_over_r0"] > 0]
+    outcomes = local["outcome"].value_counts()
+    monotone = int(sm["P_decreasing_in_T"].astype(bool).sum())
+    mu = float(sm["branch_max_abs_multiplier"].max())
+    found = "No unstable cycle on the branches" if monotone == len(sm) and mu < 1 else "Unstable cycles or folds"
+    k = fit["k_local"]
+    trend = (": still rising at the narrowest, so the asymptotic power (slopes 1 and 2 drawn for reference in "
+             "smoothed_corner.png) is not reached at these widths" if len(k) > 1 and k[-1] > k[-2] else "")
+    why = ("the belt's push at one corner turns the pendulum, and the control then drives the motor across the whole "
+           "slack to the other corner" if outcomes.get("crossed", 0) == len(local) else "see smoothed_corner_local.csv")
+    return lines + [
+        "",
+        f"What we find. (i) {found}: P decreases strictly as T grows along {monotone} of the {len(sm)} branches (a "
+        "fold, where a stable and an unstable cycle would meet, would turn P back), and the largest |μ| on any of them "
+        f"is {mu:.3g}, down to the homoclinic point, where the branch ends with its period → ∞. Near a corner, the "
+        "scaling law of the model (z ↦ c + λ (z − c) maps the flow of width w onto that of width λw) would make any "
+        "corner-local cycle exist at every width with its amplitude ∝ w and the same period — what the paper reports of "
+        "its unstable cycles (their amplitude depends on the approximation, their period does not) — so one width "
+        f"stands for all: from {len(local)} random starts within 1.5 w of the right corner (w = {LOCAL_WIDTH:g} r0, "
+        f"P = {', '.join(f'{v:g}' for v in local['P'].unique())} N·m, on both sides of P_h) the outcomes are "
+        f"{', '.join(f'{n} {k}' for k, n in outcomes.items())}: {why}. (ii) The smoothing artefact is elsewhere: the "
+        "stable cycle is born too early, at P_h(w) < P_h, so for P_h(w) < P < P_h the smoothed model has a stable cycle "
+        "where the exact model's equilibria attract (section 4). That band shrinks faster than linearly: P_h − P_h(w) ∝ "
+        f"w^{fit['k_shift']:.3g} over the table, with local exponents {', '.join(f'{k:.2f}' for k in fit['k_local'])} "
+        f"from the widest pair of widths to the narrowest{trend}. (iii) At P = 1 the cycle tends to the exact one "
+        f"(period {exact['P1_period']:.6g} s): |T(w) − T| ∝ w^{fit['k_period']:.3g}. The exact piecewise-linear "
+        "computation needs no smoothing at all.", ""]
+
+
+def claims_corner(out: Path) -> tuple[str, str, str]:
+    """The paper's §3.2 statement beside what smoothed_corner.csv and smoothed_corner_local.csv hold."""
+    df = pd.read_csv(out / "smoothed_corner.csv")
+    local = pd.read_csv(out / "smoothed_corner_local.csv")
+    sm = df[df["width_over_r0"] > 0]
+    fit = corner_fits(df)
+    unstable = int((sm["branch_max_abs_multiplier"] >= 1).sum())
+    folds = int((~sm["P_decreasing_in_T"].astype(bool)).sum())
+    crossed = int((local["outcome"] == "crossed").sum())
+    none_found = unstable == 0 and folds == 0 and crossed == len(local)
+    return ("With one of the approximate spring characteristics, unstable periodic solutions appeared to the right of "
+            "the smashed line while the fixed points were stable; their amplitude decreased as the approximation became "
+            "more accurate (§3.2).",
+            f"corner smoothing with a flat dead zone, D = {D_FIXED}, w/r0 = "
+            f"{', '.join(f'{v:g}' for v in sm['width_over_r0'])}: the equilibria keep the exact model's eigenvalues (no "
+            f"Hopf point); the stable cycle continued from P = 1 meets no fold ({folds} branches with one) and no "
+            f"unstable multiplier ({unstable}) down to its homoclinic point P_h(w) = "
+            f"{', '.join(f'{v:.4g}' for v in sm['P_h'])} N·m (exact {df['P_h'].iloc[0]:.5g}); {crossed} of {len(local)} "
+            f"starts near a corner cross the slack; the band P_h(w) < P < P_h with a spurious stable cycle shrinks like "
+            f"w^{fit['k_shift']:.2g}",
+            "not reproduced with this smoothing either: no unstable cycle; the artefact is a stable cycle born early, in a "
+            "band that vanishes as w → 0" if none_found else "unstable cycles or corner-local motions found: see section 5b")
