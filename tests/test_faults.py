@@ -116,8 +116,9 @@ def test_a_cycle_that_no_longer_exists_is_not_found():
 def test_continuation_stops_at_its_time_limit(relay):
     orbit = orbits.find_orbit(relay, x0=[0.0, 0.0, 0.1], mode="plus")
     started = time.perf_counter()
-    branch = orbits.continuation(orbit, "d", (0.5, 50.0), direction=1, time_limit=0.05, max_points=10_000,
-                                 progress=False)
+    # steps of 1e-6 from d = 1 to 50: millions of points, so only the time limit can end it
+    branch = orbits.continuation(orbit, "d", (0.5, 50.0), direction=1, time_limit=0.05, max_points=10**7,
+                                 ds=1e-6, ds_min=1e-9, ds_max=1e-6, progress=False)
     assert time.perf_counter() - started < 30.0
     assert any("time limit of 0.05 s reached" in reason for reason in branch.stops.values()), branch.stops
     assert all(np.isfinite(p.period) for p in branch.points)
