@@ -32,7 +32,11 @@ def expm_minus_identity(X: ca.SX, squarings: int = SQUARINGS, degree: int = TAYL
     P = eye
     for k in range(degree, 1, -1):
         P = eye + ca.mtimes(Y, P) / k
-    F = ca.mtimes(Y, P)
+    return squared_minus_identity(ca.mtimes(Y, P), squarings)
+
+
+def squared_minus_identity(F: ca.SX, squarings: int = SQUARINGS) -> ca.SX:
+    """exp(2^s Y) − I from F = exp(Y) − I, by F ← 2F + F² repeated s = ``squarings`` times."""
     for _ in range(squarings):
         F = 2 * F + ca.mtimes(F, F)
     return F

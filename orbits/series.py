@@ -77,7 +77,7 @@ import casadi as ca
 import numpy as np
 
 from .errors import ModelError
-from .expm import SQUARINGS, THETA
+from .expm import SQUARINGS, THETA, squared_minus_identity
 from .system import HybridSystem
 
 TEN_DIGITS = 1e-10
@@ -236,10 +236,7 @@ def series_minus_identity(A: ca.SX, b: ca.SX, T: ca.SX | float) -> ca.SX:
         if j:
             factor = factor * h / j
             top = top + factor * C
-    F = ca.vertcat(top, ca.SX(1, n + 1))
-    for _ in range(SQUARINGS):
-        F = 2 * F + F @ F
-    return F
+    return squared_minus_identity(ca.vertcat(top, ca.SX(1, n + 1)), SQUARINGS)
 
 
 # ------------------------------------------------------------------ helpers

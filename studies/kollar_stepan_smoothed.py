@@ -36,7 +36,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
-from study_tools import finish  # noqa: E402
+from study_tools import finish, label_axes  # noqa: E402
 
 import orbits  # noqa: E402
 from orbits.functions import functions_of  # noqa: E402
@@ -264,7 +264,8 @@ def _figure(out: Path, df: pd.DataFrame, branch_df: pd.DataFrame, cycles: dict, 
     ax[0].set_xscale("log")
     ax[0].set_yscale("log")
     ax[0].legend(fontsize=7)
-    finish_axes(ax[0], "smoothing width w / r0", "P [N·m]  (D = 0.2 N·m·s)", "where the smoothed equilibrium is stable")
+    label_axes(ax[0], "smoothing width w / r0", "P [N·m]  (D = 0.2 N·m·s)", "where the smoothed equilibrium is stable",
+               fontsize=8)
     cont = branch_df[branch_df["source"] == "continuation"]
     near = branch_df[branch_df["source"] == "Hopf guess"]
     found = sm[sm["cycle"] == "found"]
@@ -274,7 +275,7 @@ def _figure(out: Path, df: pd.DataFrame, branch_df: pd.DataFrame, cycles: dict, 
     ax[1].axhline(exact["amplitude_Delta"] * 1e3, color="k", ls=":", label="exact piecewise-linear cycle")
     ax[1].axvline(w_star, color="g", ls="--", lw=1, label=f"Hopf of z = 0 at w* = {w_star:.4g} r0")
     ax[1].legend(fontsize=7)
-    finish_axes(ax[1], "smoothing width w / r0", "peak-to-peak Δ [mm]", f"the cycle at P = {P_FIXED} N·m (all stable)")
+    label_axes(ax[1], "smoothing width w / r0", "peak-to-peak Δ [mm]", f"the cycle at P = {P_FIXED} N·m (all stable)", fontsize=8)
     gap = 1 - branch_df["width_over_r0"] / w_star
     ax[2].loglog(gap, branch_df["amplitude_Delta"] * 1e3, "bo", ms=3, label="smoothed cycle")
     g = np.geomspace(gap[gap > 0].min(), 1.0, 20)
@@ -282,7 +283,8 @@ def _figure(out: Path, df: pd.DataFrame, branch_df: pd.DataFrame, cycles: dict, 
         ref = branch_df.loc[gap.idxmin(), "amplitude_Delta"] * 1e3 / gap.min() ** fit["k_hopf"]
         ax[2].loglog(g, ref * g ** fit["k_hopf"], "r--", lw=1, label=f"fit near w*: slope {fit['k_hopf']:.3f}")
     ax[2].legend(fontsize=7)
-    finish_axes(ax[2], "1 − w / w*", "peak-to-peak Δ [mm]", "the amplitude vanishes at the Hopf point w* (coarser smoothing)")
+    label_axes(ax[2], "1 − w / w*", "peak-to-peak Δ [mm]", "the amplitude vanishes at the Hopf point w* (coarser smoothing)",
+               fontsize=8)
     for f, o in sorted(cycles.items()):
         _, x = o.sample(800)
         ax[3].plot(x[:, 1] * 1e3, x[:, 3] * 1e3, "k-" if f == 0 else "-", lw=1.4 if f == 0 else 0.9,
@@ -290,14 +292,8 @@ def _figure(out: Path, df: pd.DataFrame, branch_df: pd.DataFrame, cycles: dict, 
     for s in (-1, 1):
         ax[3].axvline(s * R0 * 1e3, color="0.6", lw=0.6)
     ax[3].legend(fontsize=7)
-    finish_axes(ax[3], "Δ [mm]", "dΔ/dt [mm/s]", f"cycles at P = {P_FIXED} N·m (grey: backlash borders)")
+    label_axes(ax[3], "Δ [mm]", "dΔ/dt [mm/s]", f"cycles at P = {P_FIXED} N·m (grey: backlash borders)", fontsize=8)
     finish(fig, out / "smoothed.png")
-
-
-def finish_axes(ax, xlabel: str, ylabel: str, title: str) -> None:
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title, fontsize=8)
 
 
 def _lines(df: pd.DataFrame, fit: dict, P_h: float, P_h_source: str, branch: orbits.Branch,
@@ -652,7 +648,7 @@ def _corner_figure(out: Path, df: pd.DataFrame, points: pd.DataFrame) -> None:
         R = np.array(ca.DM(corner_force(ca.DM(u), LAB["s"], R0, f * R0))).ravel()
         ax[0].plot(u * 1e3, R, color=colours[f], lw=0.9, label=f"w = {f:g} r0")
     ax[0].legend(fontsize=7)
-    finish_axes(ax[0], "Δ [mm]", "belt force R [N]", "the corner smoothing near Δ = r0 (zero up to r0 − w)")
+    label_axes(ax[0], "Δ [mm]", "belt force R [N]", "the corner smoothing near Δ = r0 (zero up to r0 − w)", fontsize=8)
     for f in widths:
         b = points[points["width_over_r0"] == f]
         label = "exact" if f == 0 else f"w = {f:g} r0"
@@ -660,8 +656,8 @@ def _corner_figure(out: Path, df: pd.DataFrame, points: pd.DataFrame) -> None:
         ax[1].axvline(df.loc[df["width_over_r0"] == f, "P_h"].iloc[0], color=colours[f], ls=":", lw=0.8)
         ax[3].semilogy(b["P"], b["max_abs_multiplier"], "o-", color=colours[f], ms=3, lw=0.9, label=label)
     ax[1].legend(fontsize=7)
-    finish_axes(ax[1], "P [N·m]  (D = 0.2 N·m·s)", "period [s]", "the stable cycle from P = 1 to its homoclinic point "
-                "P_h(w) (dotted)")
+    label_axes(ax[1], "P [N·m]  (D = 0.2 N·m·s)", "period [s]", "the stable cycle from P = 1 to its homoclinic point "
+               "P_h(w) (dotted)", fontsize=8)
     sm = df[df["width_over_r0"] > 0]
     ax[2].loglog(sm["width_over_r0"], sm["shift"], "bo-", ms=4, label="P_h − P_h(w)")
     g = np.geomspace(sm["width_over_r0"].min(), sm["width_over_r0"].max(), 20)
@@ -669,11 +665,11 @@ def _corner_figure(out: Path, df: pd.DataFrame, points: pd.DataFrame) -> None:
     for k, style in ((2, "r--"), (1, "g:")):
         ax[2].loglog(g, narrowest["shift"] * (g / narrowest["width_over_r0"]) ** k, style, lw=1, label=f"slope {k}")
     ax[2].legend(fontsize=7)
-    finish_axes(ax[2], "smoothing width w / r0", "P_h − P_h(w) [N·m]", "the band P_h(w) < P < P_h with a spurious "
-                "stable cycle")
+    label_axes(ax[2], "smoothing width w / r0", "P_h − P_h(w) [N·m]", "the band P_h(w) < P < P_h with a spurious "
+               "stable cycle", fontsize=8)
     ax[3].axhline(1.0, color="r", lw=1, label="|μ| = 1")
     ax[3].legend(fontsize=7)
-    finish_axes(ax[3], "P [N·m]", "largest |μ| (dimensionless)", "multipliers along each branch: no unstable cycle")
+    label_axes(ax[3], "P [N·m]", "largest |μ| (dimensionless)", "multipliers along each branch: no unstable cycle", fontsize=8)
     finish(fig, out / "smoothed_corner.png")
 
 

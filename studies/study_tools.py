@@ -13,18 +13,24 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
+def label_axes(ax, xlabel: str | None = None, ylabel: str | None = None, title: str | None = None, legend: bool = False,
+          fontsize: int | None = None) -> None:
+    """Axis labels (with units), title and legend of ``ax``, each only if given."""
+    if xlabel:
+        ax.set_xlabel(xlabel)
+    if ylabel:
+        ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, fontsize=fontsize)
+    if legend:
+        ax.legend(fontsize=7)
+
+
 def finish(fig, path: Path, ax=None, xlabel: str | None = None, ylabel: str | None = None, title: str | None = None,
            legend: bool = False, fontsize: int | None = None) -> None:
     """Label ``ax`` (if given), then lay out, save (PNG, 130 dpi) and close ``fig``."""
     if ax is not None:
-        if xlabel:
-            ax.set_xlabel(xlabel)
-        if ylabel:
-            ax.set_ylabel(ylabel)
-        if title:
-            ax.set_title(title, fontsize=fontsize)
-        if legend:
-            ax.legend(fontsize=7)
+        label_axes(ax, xlabel, ylabel, title, legend, fontsize)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
