@@ -90,7 +90,8 @@ def pwl_loop(plant: Plant, breakpoints: Sequence[Value], gains: Sequence[Value],
     k = [value(v) for v in offsets]
     g = [value(v) for v in gains]
     for i in range(I):
-        sys.add_mode(regions[i], ca.mtimes(ca.DM(plant.A), x) - ca.DM(plant.B) * (k[i] + g[i] * y))
+        region = ([y - c[i - 1]] if i > 0 else []) + ([c[i] - y] if i < I - 1 else [])
+        sys.add_mode(regions[i], ca.mtimes(ca.DM(plant.A), x) - ca.DM(plant.B) * (k[i] + g[i] * y), region=region or None)
     level = ca.Function("level", [sys.p], [ca.vertcat(*[(k[i] + g[i] * c[i - 1]) - (k[i - 1] + g[i - 1] * c[i - 1])
                                                             for i in range(1, I)] or [0])])
     jumps = np.array(level(sys.param_values())).ravel()
@@ -122,8 +123,8 @@ def relay_hysteresis_loop(plant: Plant, d: float = 1.0, eps: float = 0.1, name: 
     x, p = sys.x, sys.params
     y = ca.mtimes(ca.DM(plant.C).T, x)
     Ax = ca.mtimes(ca.DM(plant.A), x)
-    sys.add_mode("plus", Ax - ca.DM(plant.B) * p.d)
-    sys.add_mode("minus", Ax + ca.DM(plant.B) * p.d)
+    sys.add_mode("plus", Ax - ca.DM(plant.B) * p.d, region=y + p.eps)  # the band |y| < ε belongs to both:
+    sys.add_mode("minus", Ax + ca.DM(plant.B) * p.d, region=p.eps - y)  # there the relay's memory decides
     sys.add_event("fall", y + p.eps, -1)
     sys.add_event("rise", y - p.eps, +1)
     sys.add_transition("plus", "fall", "minus")

@@ -10,6 +10,7 @@ Model → signature and guess → shooting problem → :class:`Orbit`:
 
 from . import _threads  # noqa: F401  (first: before NumPy loads its BLAS)
 from .branch import Branch, BranchEvent, BranchPoint
+from .census import Box, Census, Equilibrium, Outcome, census
 from .charts import Chart, chart
 from .codim2 import Curve, continue_event
 from .continuation import Continuation, continuation, switch_branch
@@ -24,7 +25,9 @@ from .errors import (
     ZenoError,
 )
 from .find import find_orbit
+from .guess import Guess
 from .maps import MapCycle, PiecewiseMap, StroboscopicMap, delayed_feedback, zoh
+from .motion import Motion, survey
 from .orbit import Orbit
 from .shooting import Shooting, ShootingProblem, shooting_problem
 from .signature import Segment, Signature
@@ -36,19 +39,25 @@ __all__ = [
     "Branch",
     "BranchEvent",
     "BranchPoint",
+    "Box",
+    "Census",
     "Chart",
     "Continuation",
     "Crossing",
+    "Equilibrium",
     "Curve",
     "Event",
+    "Guess",
     "HybridSystem",
     "Mode",
     "MapCycle",
+    "Motion",
     "ModelError",
     "NoCycleFound",
     "Orbit",
     "OrbitNotFound",
     "OrbitsError",
+    "Outcome",
     "PiecewiseMap",
     "Segment",
     "Shooting",
@@ -61,6 +70,7 @@ __all__ = [
     "StroboscopicMap",
     "Transition",
     "ZenoError",
+    "census",
     "chart",
     "continuation",
     "continue_event",
@@ -68,6 +78,7 @@ __all__ = [
     "find_orbit",
     "shooting_problem",
     "simulate",
+    "survey",
     "switch_branch",
     "zoh",
 ]

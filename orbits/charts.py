@@ -10,15 +10,15 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from .errors import ModelError
 from .files import atomic_write, read_saved
-from .progress import progress_bar
+from .jobs import run_jobs
 
 FORMAT = "orbits.chart/1"
 
@@ -88,28 +88,6 @@ def chart(task: Callable[[float, float], float], x: tuple[str, Sequence[float]],
     xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
     if xs.ndim != 1 or ys.ndim != 1 or not xs.size or not ys.size:
         raise ModelError("chart needs two non-empty 1-D sequences of parameter values")
-    rows: list[list[float] | None] = [None] * ys.size
-    bar = progress_bar(progress, ys.size, f"{y_name} × {x_name}", "row")
-    try:
-        if scheduler is not None:
-            from dask.distributed import Client
-            from dask.distributed import as_completed as dask_completed
-
-            with Client(scheduler) as client:
-                futures = {client.submit(_row, task, xs, yv, pure=False): j for j, yv in enumerate(ys)}
-                for fut in dask_completed(futures):
-                    rows[futures[fut]] = fut.result()
-                    bar.update(1)
-        elif workers == 1:
-            for j, yv in enumerate(ys):
-                rows[j] = _row(task, xs, yv)
-                bar.update(1)
-        else:
-            with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
-                futures = {pool.submit(_row, task, xs, yv): j for j, yv in enumerate(ys)}
-                for fut in as_completed(futures):
-                    rows[futures[fut]] = fut.result()
-                    bar.update(1)
-    finally:
-        bar.close()
+    rows = run_jobs(partial(_row, task, xs), list(ys), workers=workers, scheduler=scheduler, progress=progress,
+                    desc=f"{y_name} × {x_name}", unit="row")
     return Chart(x_name, y_name, xs, ys, np.array(rows, dtype=float), label)

@@ -16,9 +16,10 @@ import numpy as np
 from .admissibility import violations
 from .errors import AdmissibilityError, ModelError, NoCycleFound, OrbitNotFound
 from .functions import functions_of
-from .guess import Guess, follow, settle
+from .guess import Guess, follow
+from .motion import settle
 from .orbit import Orbit
-from .shooting import Shooting, nodes_for, shooting_problem
+from .shooting import Shooting, ShootingProblem, nodes_for, shooting_problem
 from .signature import Signature, transitions_of
 from .simulate import Stepper
 from .system import HybridSystem
@@ -40,7 +41,39 @@ def find_orbit(system: HybridSystem, signature: Sequence | None = None, x0=None,
     solver = solver or Shooting()
     p = system.param_values(params)
     guess = _guess(system, signature, x0, mode, p, states, durations, t_max)
+    refuse_centre(system, guess, p)
     return solve_guess(system, guess, p, solver)
+
+
+CENTRE_TOL = 1e-8
+"""A guess whose return map has a multiplier within this of 1, besides the trivial one, lies on a continuum of
+cycles. Guesses from settling recur to 1e-7, so isolated cycles with |μ − 1| > 1e-8 are not mistaken for one
+unless they attract slower than 1e-8 per period (they would not have settled)."""
+
+
+def refuse_centre(system: HybridSystem, guess: Guess, p: np.ndarray) -> None:
+    """Raise :class:`NoCycleFound` (status ``"centre"``) when the guess's cycle belongs to a continuum.
+
+    On a centre every nearby start is periodic too: the return map has a multiplier μ = 1 besides
+    the trivial one (an extra null direction of the shooting Jacobian), so no cycle there is isolated
+    and the shooting equations do not determine one. The multipliers are those of the guess's own
+    monodromy matrix (saltation included).
+    """
+    if np.any(guess.durations <= 0):
+        return
+    try:
+        mu = Orbit(system, guess.signature, guess.states, guess.durations, p, np.nan).multipliers
+    except ValueError:  # the field vanishes at the first state: the equilibrium checks deal with it
+        return
+    near = mu[np.abs(mu - 1.0) <= CENTRE_TOL]
+    if near.size:
+        period = float(np.sum(guess.durations))
+        raise NoCycleFound(
+            f"the motion from this start lies on a centre, a continuum of cycles: the cycle through it (period "
+            f"{period:.9g}, {len(guess.signature)} segments) has a multiplier {near[0].real:.12g} = 1 besides the "
+            "trivial one, so neighbouring starts are periodic too and no cycle here is isolated",
+            status="centre", details={"period": period, "signature": guess.signature.as_list(),
+                                      "states": guess.states.tolist(), "durations": guess.durations.tolist()})
 
 
 def solve_guess(system: HybridSystem, guess: Guess, p: np.ndarray, solver: Shooting) -> Orbit:
@@ -63,15 +96,29 @@ def solve_guess(system: HybridSystem, guess: Guess, p: np.ndarray, solver: Shoot
             f"Newton polish stopped at residual {result.residual:.3e} > tol {tol:.1e} after {result.iterations} "
             f"iterations (largest: {problem.describe_row(worst)}; cond(J) = {np.linalg.cond(J):.2e}); the orbit may "
             "be degenerate here or the guess too far", status="newton")
-    states, durations = problem.unpack(result.z)
-    arcs = problem.node_states(result.z)
-    _refuse_equilibrium(system, guess.signature, states, p)
-    problems = violations(Stepper(system, p), guess.signature, problem.transitions, states, durations, arcs=arcs)
+    return verified_orbit(problem, result.z, p, result.residual)
+
+
+def verified_orbit(problem: ShootingProblem, z: np.ndarray, p: np.ndarray, residual: float) -> Orbit:
+    """The :class:`Orbit` of a solution z of ``problem``'s equations, once it is shown to be one.
+
+    Raises
+    ------
+    NoCycleFound
+        The solution is an equilibrium, or has collapsed onto a point (the limit of a Zeno motion).
+    AdmissibilityError
+        A segment crosses a guard it should stop at, a duration is negative, a condition fails.
+    """
+    system, signature = problem.system, problem.signature
+    states, durations = problem.unpack(z)
+    arcs = problem.node_states(z)
+    _refuse_equilibrium(system, signature, states, p)
+    problems = violations(Stepper(system, p), signature, problem.transitions, states, durations, arcs=arcs)
     if problems:
         raise AdmissibilityError("the shooting solution is not an orbit of the system: " + "; ".join(problems),
                                  status="inadmissible", details={"violations": problems})
-    _refuse_collapse(system, guess.signature, states, durations, p)
-    return Orbit(system, guess.signature, states, durations, p, result.residual, arcs)
+    _refuse_collapse(system, signature, states, durations, p)
+    return Orbit(system, signature, states, durations, p, residual, arcs)
 
 
 def _refuse_equilibrium(system: HybridSystem, signature: Signature, states: np.ndarray, p: np.ndarray) -> None:

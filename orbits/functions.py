@@ -74,6 +74,16 @@ class SystemFunctions:
         _, _, h, hd = self.guard_expressions(mode)
         return ca.Function(function_name("guards", s.name, mode), [s.x, s.p], [ca.densify(h), ca.densify(hd)])
 
+    def event_geometry(self) -> NumericFunction:
+        """(x, p) ↦ (h, ∂h/∂x) over all events of the system, in definition order."""
+        s = self.system
+
+        def build():
+            h = ca.vertcat(*[e.guard for e in s.events.values()])
+            return NumericFunction(ca.Function(function_name("events", s.name), [s.x, s.p],
+                                               [ca.densify(h), ca.densify(ca.jacobian(h, s.x))]), matrices=(1,))
+        return self._get(("event_geometry",), build)
+
     # ---------------------------------------------------------------- transitions
     def transition(self, tr: Transition) -> NumericFunction:
         """(y, p) ↦ (g(y), c(y)) with c ≡ 1 for an unconditional transition."""

@@ -66,6 +66,8 @@ class Simulation:
     params: dict[str, float]
     final_mode: str
     states: tuple[str, ...]
+    escaped: bool = False
+    """True when the run stopped because |x|∞ passed the stepper's bound before ``t_end``."""
 
     @property
     def final_state(self) -> np.ndarray:
@@ -93,14 +95,18 @@ class SegmentRun:
     event: str | None
     times: list[np.ndarray] = field(default_factory=list)
     samples: list[np.ndarray] = field(default_factory=list)
+    escaped: bool = False
+    """True when the state left the ball |x|∞ ≤ ``Stepper.bound`` (the run stops there)."""
 
 
 class Stepper:
     """Numeric propagation of one system at fixed parameters (reused by simulation, guesses, checks)."""
 
     def __init__(self, system: HybridSystem, p: np.ndarray, *, max_step: float | None = None,
-                 guard_tol: float = GUARD_TOL):
+                 guard_tol: float = GUARD_TOL, bound: float = np.inf):
         self.system = system
+        self.bound = float(bound)
+        """Runs stop where |x|∞ first exceeds this (``SegmentRun.escaped``): unbounded motion is seen, not overflowed."""
         self.p = np.asarray(p, dtype=float)
         self.fns = functions_of(system)
         self.guard_tol = guard_tol
@@ -118,7 +124,8 @@ class Stepper:
                 self._augmented[name] = M
                 rates.append(_rate(A))
                 moduli = np.abs(np.linalg.eigvals(A)) if A.size else np.array([])
-                slow += [float(moduli[moduli > 1e-9 * max(1.0, moduli.max())].min())] if np.any(moduli > 0) else []
+                moving = moduli[moduli > 1e-9 * max(1.0, moduli.max(initial=0.0))]
+                slow += [float(moving.min())] if moving.size else []
         self.rate = max([r for r in rates if r > 0], default=1.0)
         """The fastest rate among the affine modes: it sets the event-search grid."""
         self.slow_rate = min(slow, default=1.0)
@@ -192,6 +199,14 @@ class Stepper:
             else:
                 hit = None
             first = False
+            over = np.flatnonzero(np.max(np.abs(X), axis=1) > self.bound)
+            if over.size and (hit is None or ts[over[0]] < hit[0]):
+                j = int(over[0])
+                if record:
+                    run.times.append(ts[:j + 1])
+                    run.samples.append(X[:j + 1])
+                run.t, run.state, run.escaped = float(ts[j]), X[j], True
+                return run
             if hit is not None:
                 t_hit, y, k = hit
                 if record:
@@ -364,7 +379,7 @@ def simulate_from(stepper: Stepper, x: np.ndarray, mode: str, t_end: float, *, m
     times, states, modes = [np.array([t0])], [x[None, :]], [np.array([mode])]
     crossings: list[Crossing] = []
     recent: deque[float] = deque(maxlen=64)
-    t, fired = t0, None
+    t, fired, escaped = t0, None, False
     while True:
         seg = stepper.flow_to_event(mode, x, t0 + t_end - t, fired=fired, record=True)
         for ts, X in zip(seg.times, seg.samples):
@@ -372,6 +387,7 @@ def simulate_from(stepper: Stepper, x: np.ndarray, mode: str, t_end: float, *, m
             states.append(X[1:])
             modes.append(np.full(ts.size - 1, mode))
         if seg.event is None:
+            escaped = seg.escaped
             break
         t += seg.t
         tr, x_new = stepper.choose(mode, seg.event, seg.state)
@@ -385,7 +401,7 @@ def simulate_from(stepper: Stepper, x: np.ndarray, mode: str, t_end: float, *, m
         if until is not None and until(crossings[-1]):
             break
     return Simulation(np.concatenate(times), np.vstack(states), np.concatenate(modes), crossings,
-                      system.param_dict(stepper.p), mode, system.states.names)
+                      system.param_dict(stepper.p), mode, system.states.names, escaped)
 
 
 def _check_zeno(crossings: list[Crossing], recent: deque, max_events: int) -> None:

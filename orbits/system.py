@@ -89,12 +89,17 @@ class SymbolSet(Sequence):
 
 @dataclass(frozen=True)
 class Mode:
-    """A mode: ẋ = rhs(x, p); for an affine mode also A(p), b(p) with rhs = A x + b."""
+    """A mode: ẋ = rhs(x, p); for an affine mode also A(p), b(p) with rhs = A x + b.
+
+    ``region`` (a column of expressions r_i(x, p), or None) declares where the mode applies: every
+    r_i ≥ 0. :meth:`HybridSystem.mode_at` uses it to pick the mode of a starting state.
+    """
 
     name: str
     rhs: ca.SX
     A: ca.SX | None = None
     b: ca.SX | None = None
+    region: ca.SX | None = None
 
     @property
     def affine(self) -> bool:
@@ -175,6 +180,8 @@ class HybridSystem:
         self.cached = Memo()
         """Compiled objects of this system (CasADi Functions, shooting problems); emptied on every change."""
         self.affine_flow = affine_flow
+        self.reversal = None
+        """For a system made by :meth:`reversed`, how it relates to the forward one (:class:`orbits.reversal.Reversal`)."""
 
     # ------------------------------------------------------------------ building
     @property
@@ -204,12 +211,23 @@ class HybridSystem:
         """The parameter column vector (SX), in the order of ``params``."""
         return self.params.vector
 
-    def add_mode(self, name: str, rhs: Sequence[Expr] | ca.SX) -> Mode:
-        """Add mode ``name`` with vector field ẋ = rhs(x, p) (one expression per state)."""
+    def add_mode(self, name: str, rhs: Sequence[Expr] | ca.SX, region: Expr | Sequence[Expr] | None = None) -> Mode:
+        """Add mode ``name`` with vector field ẋ = rhs(x, p) (one expression per state).
+
+        ``region``: one expression r(x, p) or a sequence of them; the mode applies where every one is
+        ≥ 0 (``region=[1 - x, x + 1]`` for |x| ≤ 1). Optional; :meth:`mode_at` needs it to pick the
+        mode of a state, as :func:`orbits.census` does for the starts of an :class:`orbits.Box`.
+        """
         self._check_new_name(name, self.modes, "mode")
         f = self._column(rhs, self.n, f"right-hand side of mode {name!r}")
         A, b = _affine_parts(f, self.x, self.p, self._sample_params())
-        mode = Mode(name, f, A, b)
+        r = None
+        if region is not None:
+            entries = list(region) if isinstance(region, (list, tuple)) else [region]
+            if not entries:
+                raise ModelError(f"region of mode {name!r} is an empty list; give expressions r(x, p) >= 0, or None")
+            r = self._column(entries, len(entries), f"region of mode {name!r}")
+        mode = Mode(name, f, A, b, r)
         self.modes[name] = mode
         self._changed()
         return mode
@@ -356,6 +374,53 @@ class HybridSystem:
         if not np.all(np.isfinite(x)):
             raise ModelError(f"{what} must be finite; got {x.tolist()}")
         return x
+
+    def mode_at(self, x, params: Mapping[str, float] | None = None) -> str:
+        """The mode whose declared region (``add_mode(..., region=...)``) holds state ``x``.
+
+        Raises :class:`ModelError` when no mode declares a region, when none holds x, or when several
+        do (x on a boundary between them). Modes without a region (sliding modes) are never chosen.
+        """
+        xv = self.state_vector(x, "state x")
+        p = self.param_values(params)
+        tests = self.cached("regions", lambda: {
+            m.name: ca.Function(f"region_{i}", [self.x, self.p], [m.region])
+            for i, m in enumerate(self.modes.values()) if m.region is not None})
+        if not tests:
+            raise ModelError(f"no mode of system {self.name!r} declares a region: add_mode(name, rhs, region=[...]) "
+                             "says where each mode applies, or give starts as (x0, mode) pairs")
+        inside = [name for name, f in tests.items() if bool(np.all(np.array(f(xv, p)) >= 0))]
+        if len(inside) != 1:
+            what = "no mode's region holds it" if not inside else f"it lies in the regions of {inside}"
+            raise ModelError(f"cannot pick the mode of x = {xv.tolist()} in system {self.name!r}: {what}; give the "
+                             "start as an (x0, mode) pair, or move it off the boundary")
+        return inside[0]
+
+    def reversed(self) -> HybridSystem:
+        """The time-reversed system: ẋ = −f_m(x, p), guards with flipped directions, resets inverted.
+
+        See :func:`orbits.reversal.reversed_system`; what could not be reversed (sliding modes,
+        resets without an inverse) is listed in ``.reversal.skipped`` of the result.
+        """
+        from .reversal import reversed_system
+
+        return reversed_system(self)
+
+    def __getstate__(self) -> dict:
+        # CasADi SX pickles only inside a pickle context, which also keeps the identity of the symbols
+        # shared by all expressions; the cache is rebuilt on first use.
+        import pickle
+
+        state = {k: v for k, v in self.__dict__.items() if k != "cached"}
+        with ca.global_pickle_context():
+            return {"blob": pickle.dumps(state)}
+
+    def __setstate__(self, state: dict) -> None:
+        import pickle
+
+        with ca.global_unpickle_context():
+            self.__dict__.update(pickle.loads(state["blob"]))
+        self.cached = Memo()
 
     def __repr__(self) -> str:
         return (

@@ -88,7 +88,7 @@ def test_wrong_solver_options():
 
 def test_equilibrium_is_reported_not_a_cycle():
     s = relay_loop(Plant.from_transfer_function([1.0], [1.0, 1.0]))  # slides to the origin and stays there
-    with pytest.raises(orbits.NoCycleFound, match="settles to an equilibrium"):
+    with pytest.raises(orbits.NoCycleFound, match="from this start comes to rest"):
         orbits.find_orbit(s, x0=[1.0], mode="plus", t_max=50.0)
 
 

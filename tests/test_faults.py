@@ -86,7 +86,8 @@ def test_a_field_that_is_not_finite_inside_a_segment_is_named(rhs, what):
     s = leaving_its_domain(rhs)
     with pytest.raises(orbits.SimulationError, match=f"mode 'up' .*{what}"):
         orbits.simulate(s, [0.0, 3.0], "up", 10.0)
-    with pytest.raises(orbits.SimulationError, match=f"mode 'up' .*{what}"):
+    # find_orbit's settling run stops once ‖x‖ passes 10⁶ × the model's scale: unbounded, before the blow-up
+    with pytest.raises(orbits.OrbitsError, match=f"mode 'up' .*({what}|unbounded)"):
         orbits.find_orbit(s, x0=[0.0, 3.0], mode="up")
     # shooting from a guess integrates the same segment with CVODES, inside CasADi
     for solver in (orbits.Shooting(), orbits.Shooting(method="newton")):
@@ -109,8 +110,9 @@ def test_a_cycle_that_no_longer_exists_is_not_found():
     ε → 1 (test_continuation locates that end). At ε = 1.05 the output settles at y = −d G(0) = −1 without
     reaching the switching level −ε: an equilibrium, reported as such rather than as a very long cycle."""
     s = relay_hysteresis_loop(Plant.from_transfer_function([1.0], [1.0, 2.0, 1.0]), eps=1.05)
-    with pytest.raises(orbits.NoCycleFound, match="equilibrium"):
+    with pytest.raises(orbits.NoCycleFound, match="from this start comes to rest") as e:
         orbits.find_orbit(s, x0=[0.0, 0.0], mode="plus", t_max=200.0)
+    assert e.value.status == "equilibrium"
 
 
 def test_continuation_stops_at_its_time_limit(relay):

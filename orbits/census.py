@@ -1,0 +1,610 @@
+"""A census of periodic orbits: every distinct cycle found from a set of starts, stable and unstable.
+
+One simulation answers what one start settles onto. A census searches, from many starts, for every
+cycle it can verify, and says what it searched:
+
+1. *forward*: each start is simulated until its motion settles (:func:`orbits.motion.survey`); a cycle
+   reached is solved exactly (shooting, Newton polish, admissibility) — the attracting cycles;
+2. *reverse*: the same start in the time-reversed system (:mod:`orbits.reversal`), whose attracting
+   cycles are the forward system's repelling ones;
+3. *transient*: the closest near-recurrences of both runs (the motion passes near a cycle it does not
+   settle on) are shooting guesses: saddle cycles, which attract neither way, are found so;
+4. *deflation*: for each signature found, Newton on the deflated equations (:mod:`orbits.deflation`)
+   from every guess with that signature finds the solutions other than the known ones (nested cycles
+   with one switching pattern);
+5. *seed*: guesses the user supplies (describing-function seeds of a Lur'e loop, for example).
+
+Orbits are the same when their signatures agree up to rotation and their segment start states and
+durations agree to :data:`SAME_TOL` (relative); a cycle traversed k times is the cycle. Every result
+is a verified :class:`~orbits.orbit.Orbit` with its multipliers. What a census cannot establish is
+said by :meth:`Census.summary`: cycles whose basins miss the starts, saddle cycles whose signature
+and neighbourhood no run met, anything beyond the horizon.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from .deflation import deflated_newton, rotations
+from .errors import ModelError, NoCycleFound, OrbitNotFound, OrbitsError
+from .files import atomic_write, read_saved
+from .find import refuse_centre, solve_guess, verified_orbit
+from .guess import Guess, default_horizon
+from .jobs import run_jobs
+from .motion import Motion, model_scale, survey
+from .orbit import Orbit
+from .reversal import forward_guess
+from .shooting import Shooting, nodes_for, shooting_problem
+from .signature import Signature
+from .simulate import Stepper
+from .system import HybridSystem
+
+FORMAT = "orbits.census/1"
+SAME_TOL = 1e-6
+"""Two orbits with the same signature (up to rotation) are one when states and durations agree to this, relative."""
+DEFLATION_STARTS = 6
+"""Guesses per signature from which deflated Newton is run."""
+OUTCOME_KINDS = ("cycle", "equilibrium", "unbounded", "aperiodic", "centre", "undecided", "failed")
+
+
+@dataclass(frozen=True)
+class Box:
+    """``n`` starts drawn as a scrambled Sobol set in the box lo ≤ x ≤ hi (``scipy.stats.qmc``, seeded).
+
+    A side with lo = hi holds that state fixed. With a census, each start's mode is the one whose
+    region holds it (:meth:`orbits.HybridSystem.mode_at`).
+    """
+
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    n: int
+    seed: int = 0
+
+    def __post_init__(self):
+        try:
+            lo = tuple(float(v) for v in np.atleast_1d(self.lo))
+            hi = tuple(float(v) for v in np.atleast_1d(self.hi))
+        except (TypeError, ValueError):
+            raise ModelError(f"Box lo and hi must be sequences of numbers, got {self.lo!r} and {self.hi!r}") from None
+        if len(lo) != len(hi) or not lo:
+            raise ModelError(f"Box lo and hi must have the same non-zero length, got {len(lo)} and {len(hi)}")
+        if not all(np.isfinite(lo + hi)) or any(a > b for a, b in zip(lo, hi)):
+            raise ModelError(f"Box needs finite lo ≤ hi in every state, got lo = {list(lo)}, hi = {list(hi)}")
+        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
+            raise ModelError(f"Box n (the number of starts) must be a positive integer, got {self.n!r}")
+        object.__setattr__(self, "lo", lo)
+        object.__setattr__(self, "hi", hi)
+        object.__setattr__(self, "n", int(self.n))
+
+    def points(self) -> np.ndarray:
+        """The starts, shape (n, len(lo))."""
+        from scipy.stats import qmc
+
+        with warnings.catch_warnings():  # n need not be a power of 2 here: balance is not needed
+            warnings.simplefilter("ignore")
+            u = qmc.Sobol(len(self.lo), scramble=True, seed=self.seed).random(self.n)
+        lo, hi = np.array(self.lo), np.array(self.hi)
+        return lo + u * (hi - lo)
+
+    def __str__(self) -> str:
+        sides = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(self.lo, self.hi))
+        return f"{self.n} Sobol starts in the box {sides}"
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """A rest point: ``state``, its ``mode``, ``is_stable`` from the mode's eigenvalues when it lies inside
+    an affine mode's region (None when that does not decide it: on a switching surface, in sliding)."""
+
+    state: np.ndarray
+    mode: str
+    is_stable: bool | None
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What the census saw from one start: ``kind`` (:data:`OUTCOME_KINDS`) of the forward motion, the
+    cycle or equilibrium index it reached, the forward ``message``, the ``reverse`` run's kind or why it
+    was skipped, and the Lyapunov estimate (λ, 2σ) for aperiodic motion."""
+
+    start: np.ndarray
+    mode: str
+    kind: str
+    cycle: int | None
+    equilibrium: int | None
+    message: str
+    reverse: str
+    lyapunov: tuple[float, float] | None = None
+
+    @property
+    def label(self) -> str:
+        if self.kind == "cycle" and self.cycle is not None:
+            return f"cycle {self.cycle}"
+        if self.kind == "equilibrium" and self.equilibrium is not None:
+            return f"equilibrium {self.equilibrium}"
+        return self.kind
+
+
+@dataclass(frozen=True)
+class Census:
+    """The result of :func:`census` (see the module docstring).
+
+    ``cycles`` (verified :class:`Orbit`), ``sources`` (per cycle, which sources found it),
+    ``equilibria``, ``outcomes`` (one per start), ``searched`` (what was searched, in words and numbers)
+    and ``notes`` (what was skipped or failed, once each).
+    """
+
+    system: HybridSystem
+    params: dict
+    cycles: tuple[Orbit, ...]
+    sources: tuple[tuple[str, ...], ...]
+    equilibria: tuple[Equilibrium, ...]
+    outcomes: tuple[Outcome, ...]
+    searched: dict
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def attracting(self) -> tuple[int, ...]:
+        """Indices of the stable cycles."""
+        return tuple(i for i, c in enumerate(self.cycles) if c.is_stable)
+
+    @property
+    def basin_fractions(self) -> dict[str, float]:
+        """Fraction of the starts per outcome label (``"cycle 0"``, ``"equilibrium 1"``, ``"unbounded"``, …)."""
+        labels = [o.label for o in self.outcomes]
+        return {k: labels.count(k) / len(labels) for k in dict.fromkeys(labels)}
+
+    @property
+    def frame(self):
+        """One row per cycle: period, stability, largest multiplier modulus, segments, signature, sources, basin."""
+        import pandas as pd
+
+        basins = self.basin_fractions
+        rows = [{"cycle": i, "period": c.period, "is_stable": c.is_stable,
+                 "max_multiplier": float(np.max(np.abs(c.multipliers), initial=0.0)), "n_segments": len(c.signature),
+                 "signature": str(c.signature), "sources": ", ".join(src), "basin_fraction": basins.get(f"cycle {i}", 0.0)}
+                for i, (c, src) in enumerate(zip(self.cycles, self.sources))]
+        return pd.DataFrame(rows, columns=["cycle", "period", "is_stable", "max_multiplier", "n_segments", "signature",
+                                           "sources", "basin_fraction"])
+
+    def summary(self) -> str:
+        """One sentence: what was searched, what was found, and what that does not exclude."""
+        s = self.searched
+        found = [f"{'stable' if c.is_stable else 'unstable'} cycle of period {c.period:.6g}" for c in self.cycles]
+        kinds = {k: sum(o.kind == k for o in self.outcomes) for k in OUTCOME_KINDS}
+        fates = ", ".join(f"{v} {k}" for k, v in kinds.items() if v)
+        skipped = f"; reverse time skipped: {'; '.join(s['reverse_skipped'])}" if s["reverse_skipped"] else ""
+        what = (f"{len(self.cycles)} cycle{'s' if len(self.cycles) != 1 else ''} ({'; '.join(found)})" if found
+                else "no periodic orbit")
+        return (f"Census of {self.system.name!r} at {self.params}: {s['starts']}, each simulated to t = "
+                f"{s['t_max']:.6g} forward{' and in reverse time' if s['reverse'] else ''}, with transient "
+                f"near-recurrences, {s['seeds']} user seeds and deflation on {s['deflated']} signature"
+                f"{'s' if s['deflated'] != 1 else ''}{skipped}; found {what} and {len(self.equilibria)} "
+                f"equilibri{'a' if len(self.equilibria) != 1 else 'um'}; the starts went: {fates}. This does not "
+                "exclude cycles whose basins miss these starts, saddle cycles that no run passed near, or motions "
+                "slower than the horizon.")
+
+    def plot(self, x: str, y: str, ax=None):
+        """Phase portrait in the states ``x`` and ``y``: cycles solid (stable) or dashed (unstable),
+        equilibria as crosses, starts coloured by outcome."""
+        import matplotlib.pyplot as plt
+
+        ix, iy = self.system.states.index(x), self.system.states.index(y)
+        ax = ax or plt.subplots(figsize=(6.5, 5))[1]
+        labels = sorted({o.label for o in self.outcomes})
+        colours = plt.cm.tab10(np.linspace(0, 1, 10))
+        for k, lab in enumerate(labels):
+            pts = np.array([o.start for o in self.outcomes if o.label == lab])
+            ax.scatter(pts[:, ix], pts[:, iy], s=9, color=colours[k % 10], alpha=0.6, label=f"starts → {lab}")
+        for i, c in enumerate(self.cycles):
+            _, X = c.sample(600)
+            ax.plot(X[:, ix], X[:, iy], "-" if c.is_stable else "--", color="k" if c.is_stable else "tab:red", lw=1.6,
+                    label=f"cycle {i} ({'stable' if c.is_stable else 'unstable'}, T = {c.period:.4g})")
+        for j, e in enumerate(self.equilibria):
+            ax.plot(e.state[ix], e.state[iy], "x", color="tab:blue", ms=9, mew=2, label=f"equilibrium {j}")
+        ax.set_xlabel(x)
+        ax.set_ylabel(y)
+        ax.set_title(f"census of {self.system.name}: {len(self.cycles)} cycles, {len(self.outcomes)} starts")
+        ax.legend(fontsize=7, loc="best")
+        return ax
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | os.PathLike) -> Path:
+        """``path`` + ``.json`` (the suffix is appended, never substituted), written atomically."""
+        target = Path(str(path) + ".json") if not str(path).endswith(".json") else Path(path)
+        data = {"format": FORMAT, "fingerprint": fingerprint(self.system), "params": self.params,
+                "cycles": [{"signature": c.signature.as_list(), "states": c.states.tolist(),
+                            "durations": c.durations.tolist(), "residual": c.residual,
+                            "arcs": [a.tolist() for a in c.arcs], "sources": list(src)}
+                           for c, src in zip(self.cycles, self.sources)],
+                "equilibria": [{"state": e.state.tolist(), "mode": e.mode, "is_stable": e.is_stable}
+                               for e in self.equilibria],
+                "outcomes": [{"start": o.start.tolist(), "mode": o.mode, "kind": o.kind, "cycle": o.cycle,
+                              "equilibrium": o.equilibrium, "message": o.message, "reverse": o.reverse,
+                              "lyapunov": list(o.lyapunov) if o.lyapunov else None} for o in self.outcomes],
+                "searched": self.searched, "notes": list(self.notes)}
+        atomic_write(target, json.dumps(data, default=_jsonable))
+        return target
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, system: HybridSystem) -> Census:
+        """A saved census, rebuilt on ``system`` (refused, with a :class:`ModelError`, for another system)."""
+        target = Path(str(path) + ".json") if not str(path).endswith(".json") else Path(path)
+        data = read_saved(target, FORMAT, "census")
+        if data.get("fingerprint") != fingerprint(system):
+            raise ModelError(f"{target} holds a census of another system (names of states, parameters, modes or "
+                             f"events differ from {system.name!r}); load it with the system it was made of")
+        try:
+            p = system.param_values(data["params"])
+            cycles = tuple(Orbit(system, Signature(c["signature"]), np.array(c["states"]), np.array(c["durations"]), p,
+                                 c["residual"], [np.array(a) for a in c["arcs"]]) for c in data["cycles"])
+            sources = tuple(tuple(c["sources"]) for c in data["cycles"])
+            equilibria = tuple(Equilibrium(np.array(e["state"]), e["mode"], e["is_stable"]) for e in data["equilibria"])
+            outcomes = tuple(Outcome(np.array(o["start"]), o["mode"], o["kind"], o["cycle"], o["equilibrium"],
+                                     o["message"], o["reverse"], tuple(o["lyapunov"]) if o["lyapunov"] else None)
+                             for o in data["outcomes"])
+            return cls(system, dict(data["params"]), cycles, sources, equilibria, outcomes, dict(data["searched"]),
+                       tuple(data.get("notes", ())))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelError(f"{target} is not a complete census file ({type(exc).__name__}: {exc})") from None
+
+
+def fingerprint(system: HybridSystem) -> dict:
+    """The names that identify a system's structure: states, parameters, modes and events."""
+    return {"states": list(system.states.names), "params": list(system.params.names), "modes": list(system.modes),
+            "events": list(system.events)}
+
+
+def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str, float] | None = None,
+           t_max: float | None = None, rtol: float = 1e-7, reverse: bool = True, deflation: bool = True,
+           seeds: Sequence[Guess] = (), solver: Shooting | None = None, workers: int | None = 1,
+           scheduler: str | None = None, progress: bool | None = None) -> Census:
+    """Search for the periodic orbits of ``system`` from ``starts`` (see the module docstring).
+
+    Parameters
+    ----------
+    system : the model.
+    starts : an :class:`Box` (modes from the declared regions) or a sequence of ``(x0, mode)`` pairs.
+    params : parameter overrides ({name: value}).
+    t_max : horizon of each simulation (default :func:`orbits.guess.default_horizon`).
+    rtol : relative tolerance of the first-return test that recognises a settled cycle.
+    reverse : also simulate each start in reverse time (:meth:`orbits.HybridSystem.reversed`).
+    deflation : run deflated Newton on every signature found.
+    seeds : extra guesses (:class:`orbits.Guess`), e.g. describing-function seeds.
+    solver : the :class:`Shooting` for cycles reached forward (seeds and reverse cycles use its Newton).
+    workers, scheduler, progress : as for :func:`orbits.chart`: 1 serial, None or > 1 local processes,
+        ``scheduler="tcp://..."`` a Dask cluster; a progress bar over starts.
+
+    Returns
+    -------
+    Census
+
+    Raises
+    ------
+    ModelError
+        Bad starts (wrong size, no region holds a start, an unknown mode), bad options.
+    """
+    solver = solver or Shooting()
+    if not isinstance(solver, Shooting):
+        raise ModelError(f"solver must be an orbits.Shooting, got {solver!r}")
+    if t_max is not None and not (isinstance(t_max, (int, float)) and np.isfinite(t_max) and t_max > 0):
+        raise ModelError(f"t_max must be a positive finite time, got {t_max!r}")
+    if not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
+        raise ModelError(f"rtol must be a number in (0, 1), got {rtol!r}")
+    p = system.param_values(params)
+    pairs, described = _starts(system, starts, params)
+    horizon = float(t_max) if t_max is not None else default_horizon(Stepper(system, p))
+    rev, skipped = None, []
+    if reverse:
+        try:
+            rev = system.reversed()
+            skipped = list(rev.reversal.skipped)
+        except ModelError as exc:
+            skipped = [str(exc)]
+    batches = _batches(pairs, workers, scheduler)
+    job = partial(_survey_batch, system, rev, p, horizon, rtol, solver)
+    results = [r for batch in run_jobs(job, batches, workers=workers, scheduler=scheduler, progress=progress,
+                                      desc=f"census of {system.name}", unit="start", weights=[len(b) for b in batches])
+               for r in batch]
+    catalogue = _Catalogue(system, p)
+    notes: list[str] = []
+    guesses: list[Guess] = list(seeds)
+    for r in results:
+        for source, data in r["orbits"]:
+            r.setdefault("found", []).append((source, catalogue.add(_orbit(system, data, p), source)))
+        guesses += [_as_guess(g) for g in r["guesses"]]
+        notes += r["notes"]
+    for g in seeds:
+        try:
+            catalogue.add(solve_guess(system, g, p, replace(solver, method="newton")), "seed")
+        except OrbitsError as exc:
+            notes.append(f"seed {g.signature}: {exc}")
+    deflated = _deflate(catalogue, guesses, p, solver, notes) if deflation else 0
+    equilibria = _equilibria(system, p, results)
+    outcomes = tuple(_outcome(r, catalogue, equilibria) for r in results)
+    searched = {"starts": described, "n_starts": len(pairs), "t_max": horizon, "rtol": rtol, "reverse": reverse,
+                "reverse_skipped": skipped, "seeds": len(seeds), "deflated": deflated}
+    return Census(system, system.param_dict(p), tuple(catalogue.orbits), tuple(tuple(s) for s in catalogue.sources),
+                  tuple(equilibria), outcomes, searched, tuple(dict.fromkeys(notes)))
+
+
+# ---------------------------------------------------------------------- starts
+def _starts(system: HybridSystem, starts, params) -> tuple[list[tuple[np.ndarray, str]], str]:
+    if isinstance(starts, Box):
+        if len(starts.lo) != system.n:
+            raise ModelError(f"the box has {len(starts.lo)} sides but system {system.name!r} has {system.n} states "
+                             f"({', '.join(system.states.names)})")
+        pts = starts.points()
+        return [(x, system.mode_at(x, params)) for x in pts], str(starts)
+    try:
+        pairs = list(starts)
+    except TypeError:
+        raise ModelError(f"starts must be an orbits.Box or a sequence of (x0, mode) pairs, got {starts!r}") from None
+    if not pairs:
+        raise ModelError("starts is empty: give an orbits.Box or at least one (x0, mode) pair")
+    out = []
+    for item in pairs:
+        try:
+            x0, mode = item
+        except (TypeError, ValueError):
+            raise ModelError(f"each start must be an (x0, mode) pair, got {item!r}") from None
+        system.mode(mode)
+        out.append((system.state_vector(x0, "start state"), mode))
+    return out, f"{len(out)} given starts"
+
+
+def _batches(pairs: list, workers: int | None, scheduler: str | None) -> list[list]:
+    """Starts grouped so that each job amortises building the system's Functions in its worker."""
+    if workers == 1 and scheduler is None:
+        return [pairs]
+    parts = 4 * (workers or os.cpu_count() or 1)
+    size = max(1, -(-len(pairs) // parts))
+    return [pairs[i:i + size] for i in range(0, len(pairs), size)]
+
+
+# ---------------------------------------------------------------------- one start (runs in a worker)
+def _survey_batch(system: HybridSystem, rev: HybridSystem | None, p: np.ndarray, t_max: float, rtol: float,
+                  solver: Shooting, pairs: list) -> list[dict]:
+    return [_survey_start(system, rev, p, t_max, rtol, solver, x0, mode) for x0, mode in pairs]
+
+
+def _survey_start(system, rev, p, t_max, rtol, solver, x0, mode) -> dict:
+    out = {"start": np.asarray(x0, float), "mode": mode, "orbits": [], "guesses": [], "notes": [], "lyapunov": None,
+           "final": None, "final_mode": mode, "forward_source": None}
+    try:
+        fwd = survey(system, x0, mode, p, t_max=t_max, rtol=rtol)
+    except OrbitsError as exc:
+        out.update(kind="failed", message=f"the simulation from this start stopped: {exc}", reverse="not run")
+        return out
+    out.update(kind=fwd.kind, message=fwd.message, lyapunov=fwd.lyapunov, final=fwd.state, final_mode=fwd.mode)
+    candidates = ([("forward", fwd.guess)] if fwd.guess is not None else []) + [("transient", g) for g in fwd.seeds]
+    out["reverse"] = "skipped"
+    if rev is not None:
+        if mode not in rev.modes:
+            out["reverse"] = f"skipped: the start's mode {mode!r} is not reversible"
+        else:
+            try:
+                back: Motion = survey(rev, x0, mode, p, t_max=t_max, rtol=rtol)
+                out["reverse"] = back.kind
+                for g in ([back.guess] if back.guess is not None else []) + list(back.seeds):
+                    candidates.append(("reverse" if g is back.guess else "transient", forward_guess(rev, g, p)))
+            except OrbitsError as exc:
+                out["reverse"] = f"ended: {_first_sentence(exc)}"
+    newton = replace(solver, method="newton")
+    for source, g in candidates:
+        out["guesses"].append(_guess_data(g))
+        try:
+            refuse_centre(system, g, p)
+            orbit = solve_guess(system, g, p, solver if source == "forward" else newton)
+        except NoCycleFound as exc:
+            if source == "forward" and exc.status == "centre":
+                out.update(kind="centre", message=str(exc))
+            elif source == "forward":
+                out.update(kind="failed", message=f"the motion from this start settled, but {exc}")
+            continue
+        except OrbitsError as exc:
+            if source == "forward":
+                out.update(kind="failed", message=f"the motion from this start settled, but {exc}")
+            continue
+        out["orbits"].append((source, _orbit_data(orbit)))
+        if source == "forward":
+            out["forward_source"] = len(out["orbits"]) - 1
+    return out
+
+
+def _first_sentence(exc: Exception) -> str:
+    return str(exc).split(";")[0]
+
+
+def _guess_data(g: Guess) -> tuple:
+    return (g.signature.as_list(), np.asarray(g.states).tolist(), np.asarray(g.durations).tolist())
+
+
+def _as_guess(data: tuple) -> Guess:
+    sig, states, durations = data
+    return Guess(Signature(sig), np.array(states), np.array(durations))
+
+
+def _orbit_data(o: Orbit) -> tuple:
+    return (o.signature.as_list(), o.states, o.durations, o.residual, o.arcs)
+
+
+def _orbit(system: HybridSystem, data: tuple, p: np.ndarray) -> Orbit:
+    sig, states, durations, residual, arcs = data
+    return Orbit(system, Signature(sig), states, durations, p, residual, arcs)
+
+
+# ---------------------------------------------------------------------- distinct orbits
+class _Catalogue:
+    """The distinct orbits found so far, each once, with the sources that found it."""
+
+    def __init__(self, system: HybridSystem, p: np.ndarray):
+        self.system, self.p = system, p
+        self.orbits: list[Orbit] = []
+        self.sources: list[list[str]] = []
+
+    def add(self, orbit: Orbit, source: str) -> int:
+        orbit = primitive(orbit)
+        for i, known in enumerate(self.orbits):
+            if same_orbit(known, orbit):
+                if source not in self.sources[i]:
+                    self.sources[i].append(source)
+                return i
+        self.orbits.append(orbit)
+        self.sources.append([source])
+        return len(self.orbits) - 1
+
+    def index(self, orbit: Orbit) -> int | None:
+        orbit = primitive(orbit)
+        return next((i for i, known in enumerate(self.orbits) if same_orbit(known, orbit)), None)
+
+
+def primitive(orbit: Orbit) -> Orbit:
+    """The orbit traversed once: a solution that repeats its first d segments N/d times is cut to them."""
+    N = len(orbit.signature)
+    for d in range(1, N):
+        if N % d == 0 and orbit.signature.rotated(d) == orbit.signature and \
+                _close(orbit.states[d:], orbit.states[:-d]) and _close(orbit.durations[d:], orbit.durations[:-d]):
+            return Orbit(orbit.system, Signature(orbit.signature[:d]), orbit.states[:d], orbit.durations[:d], orbit.p,
+                         orbit.residual, orbit.arcs[:d])
+    return orbit
+
+
+def same_orbit(a: Orbit, b: Orbit) -> bool:
+    """True when ``b`` is ``a`` started at another segment (states and durations within :data:`SAME_TOL`)."""
+    if len(a.signature) != len(b.signature) or not _close(np.array([a.period]), np.array([b.period])):
+        return False
+    N = len(a.signature)
+    for k in range(N):
+        if a.signature.rotated(k) == b.signature:
+            order = np.roll(np.arange(N), -k)
+            if _close(a.states[order], b.states) and _close(a.durations[order], b.durations):
+                return True
+    return False
+
+
+def _close(u: np.ndarray, v: np.ndarray) -> bool:
+    size = max(float(np.max(np.abs(u), initial=0.0)), float(np.max(np.abs(v), initial=0.0)), np.finfo(float).tiny)
+    return bool(np.max(np.abs(np.asarray(u) - np.asarray(v)), initial=0.0) <= SAME_TOL * size)
+
+
+def _deflate(catalogue: _Catalogue, guesses: list[Guess], p: np.ndarray, solver: Shooting, notes: list[str]) -> int:
+    """Deflated Newton per signature found, from up to :data:`DEFLATION_STARTS` guesses each; new orbits are added."""
+    done: list[Signature] = []
+    i = 0
+    while i < len(catalogue.orbits):
+        sig = catalogue.orbits[i].signature
+        i += 1
+        if any(s.offset(sig) is not None for s in done):
+            continue
+        done.append(sig)
+        starts = []
+        for g in guesses:
+            k = sig.offset(g.signature)
+            if k is not None:
+                order = np.roll(np.arange(len(sig)), k)
+                starts.append(Guess(sig, np.asarray(g.states)[order], np.asarray(g.durations)[order]))
+        for g in starts[:DEFLATION_STARTS]:
+            problem = shooting_problem(catalogue.system, sig, nodes_for(catalogue.system, sig, g.durations, p))
+            known = [z for o in catalogue.orbits for k in [sig.offset(o.signature)] if k is not None
+                     for z in rotations(problem, o.states[np.roll(np.arange(len(sig)), k)],
+                                        o.durations[np.roll(np.arange(len(sig)), k)], p)]
+            try:
+                result = deflated_newton(problem, problem.pack(g.states, g.durations, p), p, known,
+                                         tol=problem.polish_tolerance(solver.tol))
+                if not result.converged:
+                    continue
+                orbit = verified_orbit(problem, result.z, p, result.residual)
+                if catalogue.index(orbit) is None:  # deflation can still land on a known root to rounding
+                    catalogue.add(orbit, "deflation")
+            except OrbitNotFound:
+                continue
+            except OrbitsError as exc:
+                notes.append(f"deflation on {sig}: {exc}")
+    return len(done)
+
+
+# ---------------------------------------------------------------------- equilibria and outcomes
+def _equilibria(system: HybridSystem, p: np.ndarray, results: list[dict]) -> list[Equilibrium]:
+    """Rest points the starts reached (snapped to −A⁻¹b of their mode when affine), and those of affine
+    modes inside their declared regions; two within 1e-6 of the model's scale are one."""
+    from .functions import functions_of
+
+    fns = functions_of(system)
+    found: list[Equilibrium] = []
+    scale = model_scale(Stepper(system, p), np.zeros(system.n))
+
+    def exact(x: np.ndarray, mode: str) -> np.ndarray:
+        if not system.mode(mode).affine:
+            return x
+        A, b = fns.affine_parts(mode)(p)
+        try:
+            xs = np.linalg.solve(A, -b)
+        except np.linalg.LinAlgError:
+            return x
+        return xs if np.max(np.abs(xs - x)) <= 1e-6 * max(scale, float(np.max(np.abs(x)))) else x
+
+    def add(x: np.ndarray, mode: str) -> None:
+        if any(np.max(np.abs(e.state - x)) <= 1e-6 * max(scale, float(np.max(np.abs(x)))) for e in found):
+            return
+        found.append(Equilibrium(np.asarray(x, float), mode, _stability(system, fns, x, mode, p)))
+
+    for name, mode in system.modes.items():
+        if mode.affine and mode.region is not None:
+            A, b = fns.affine_parts(name)(p)
+            try:
+                x = np.linalg.solve(A, -b)
+            except np.linalg.LinAlgError:
+                continue
+            if _inside(system, x, name, p):
+                add(x, name)
+    for r in results:
+        if r["kind"] == "equilibrium" and r["final"] is not None:
+            add(exact(r["final"], r["final_mode"]), r["final_mode"])
+    return found
+
+
+def _inside(system: HybridSystem, x: np.ndarray, mode: str, p: np.ndarray) -> bool:
+    import casadi as ca
+
+    region = system.mode(mode).region
+    if region is None:
+        return False
+    values = np.array(ca.Function("region", [system.x, system.p], [region])(x, p), dtype=float)
+    return bool(np.all(values > 0))
+
+
+def _stability(system, fns, x, mode, p) -> bool | None:
+    if not _inside(system, x, mode, p) or not system.mode(mode).affine:
+        return None
+    A, _ = fns.affine_parts(mode)(p)
+    return bool(np.all(np.linalg.eigvals(A).real < 0))
+
+
+def _outcome(r: dict, catalogue: _Catalogue, equilibria: list[Equilibrium]) -> Outcome:
+    cycle = equilibrium = None
+    kind = r["kind"]
+    if kind == "cycle" and r["forward_source"] is not None:
+        cycle = catalogue.index(_orbit(catalogue.system, r["orbits"][r["forward_source"]][1], catalogue.p))
+    elif kind == "cycle":
+        kind = "failed"
+    if kind == "equilibrium" and r["final"] is not None and equilibria:
+        d = [float(np.max(np.abs(e.state - r["final"]))) for e in equilibria]
+        equilibrium = int(np.argmin(d))
+    return Outcome(r["start"], r["mode"], kind, cycle, equilibrium, r["message"], r["reverse"], r["lyapunov"])
+
+
+def _jsonable(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    raise TypeError(f"not JSON-able: {type(v).__name__}")

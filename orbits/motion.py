@@ -1,0 +1,333 @@
+"""What the motion from one start does: a cycle reached, rest, unbounded growth, or bounded aperiodic motion.
+
+:func:`survey` simulates from (x0, mode) and watches the crossings c_i (label ℓ_i = (mode, event,
+target), state after the event a_i). A cycle is recognised by *first return*: for the newest crossing
+i, the nearest earlier crossing j with ℓ_j = ℓ_i and ‖a_i − a_j‖∞ ≤ rtol·s (s the size of the
+motion) gives the candidate period P = i − j, accepted when the P crossings before i recur too,
+‖a_{i−k} − a_{j−k}‖∞ ≤ rtol·s for k < P. There is no cap on P: a cycle of hundreds of events is found
+as soon as it has been traversed twice.
+
+When no cycle is reached by ``t_max``, the diagnosis says only what was seen:
+
+- *unbounded*: ‖x‖∞ passed :data:`ESCAPE` times the model's own scale (its start, the equilibria of
+  its affine modes, the distance of its guards from the origin);
+- *equilibrium*: no event in the second half of the run and the field vanishes at the end, or the
+  states at the events contract onto a point;
+- *centre*: a single affine mode with eigenvalues on the imaginary axis and no events;
+- *aperiodic*: bounded, events going on, no recurrence. The largest Lyapunov exponent of the event
+  map x ↦ g(φ(x, τ(x))), whose Jacobian is G_x (I − f hₓ/(hₓ f)) Φ, is estimated over the second half
+  with a ±2σ band from blocks: λ > 0 beyond it is chaos; λ ≈ 0 quasi-periodic or a long period;
+- *undecided*: none of these holds by ``t_max`` (slow approach, slow growth).
+
+Every message speaks of *this start*: one simulation cannot show that no cycle exists.
+Near-recurrences of the transient (the pairs with smallest ‖a_i − a_j‖ / s) are kept as ``seeds``:
+guesses for the shooting of cycles that the motion passes near but does not settle on (unstable
+and saddle cycles), used by :func:`orbits.census`.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import NoCycleFound
+from .functions import functions_of
+from .guess import Guess, default_horizon
+from .signature import Signature
+from .simulate import Crossing, Stepper, simulate_from
+from .system import HybridSystem
+
+ESCAPE = 1e6
+"""A motion is called unbounded when ‖x‖∞ passes this multiple of the model's scale; far above any transient
+overshoot of the bundled and test models (the largest measured, the relay loops from a start at rest, is ×30)."""
+SEED_WINDOW = 512
+"""Crossings at the start of a run searched for near-recurrences (seeds); an unstable cycle is passed near early."""
+SEED_TOL = 0.3
+"""Largest relative distance ‖a_i − a_j‖ / s of a near-recurrence kept as a seed."""
+KINDS = ("cycle", "equilibrium", "unbounded", "aperiodic", "centre", "undecided")
+
+
+@dataclass(frozen=True)
+class Motion:
+    """The outcome of :func:`survey` for one start.
+
+    ``kind`` is one of :data:`KINDS`; ``message`` says what the motion from this start did; ``guess``
+    is the cycle reached (kind ``"cycle"``); ``state``, ``mode`` and ``t`` where the run ended;
+    ``lyapunov`` = (λ, 2σ) per unit time for aperiodic motion; ``seeds`` the near-recurrences.
+    """
+
+    kind: str
+    message: str
+    guess: Guess | None
+    state: np.ndarray
+    mode: str
+    t: float
+    events: int
+    lyapunov: tuple[float, float] | None = None
+    seeds: tuple[Guess, ...] = ()
+
+
+def settle(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float | None = None,
+           rtol: float = 1e-7, max_events: int = 20_000) -> Guess:
+    """Simulate from (x0, mode) until the motion repeats (see :func:`survey`); return the cycle as a guess.
+
+    Raises
+    ------
+    NoCycleFound
+        When the motion from this start reaches no cycle by ``t_max``; ``status`` is the kind of
+        :class:`Motion` (``"equilibrium"``, ``"unbounded"``, ``"aperiodic"``, ``"centre"``,
+        ``"undecided"``) and ``details`` carry ``t``, ``events`` and, for aperiodic motion, ``lyapunov``.
+    """
+    motion = survey(system, x0, mode, p, t_max=t_max, rtol=rtol, max_events=max_events, seeds=False)
+    if motion.guess is not None:
+        return motion.guess
+    raise NoCycleFound(motion.message + "; orbits.census searches many starts, forward and in reverse time, "
+                       "for cycles stable and unstable", status=motion.kind,
+                       details={"t": motion.t, "events": motion.events, "lyapunov": motion.lyapunov})
+
+
+def survey(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float | None = None, rtol: float = 1e-7,
+           max_events: int = 20_000, seeds: bool = True) -> Motion:
+    """Simulate from (x0, mode) and say what the motion does (see the module docstring).
+
+    Parameters
+    ----------
+    system, x0, mode, p : the system, the start state (n,), its mode and the parameter vector.
+    t_max : horizon; default :func:`orbits.guess.default_horizon`.
+    rtol : relative tolerance of the first-return test.
+    max_events : the run stops (undecided or aperiodic) after this many events.
+    seeds : whether to collect near-recurrences of the transient.
+
+    Returns
+    -------
+    Motion
+    """
+    x = system.state_vector(x0)
+    system.mode(mode)
+    probe = Stepper(system, p)
+    scale = model_scale(probe, x)
+    stepper = Stepper(system, p, bound=ESCAPE * scale)
+    t_max = float(t_max) if t_max is not None else default_horizon(stepper)
+    chunk = min(t_max, 25.0 / stepper.rate)  # grows 1.5× per chunk: cheap checks early, few late
+    watch = _Returns(rtol)
+    t, escaped = 0.0, False
+    while t < t_max and len(watch.crossings) <= max_events:
+        sim = simulate_from(stepper, x, mode, min(chunk, t_max - t), max_events=max_events, t0=t)
+        chunk *= 1.5
+        t, x, mode, escaped = sim.final_time, sim.final_state, sim.final_mode, sim.escaped
+        period = watch.extend(sim.crossings)
+        if not sim.crossings and _at_rest(stepper, x, mode, scale):
+            break
+        if period:
+            guess = _guess_from(watch.crossings, period)
+            return Motion("cycle", f"the motion from this start settles onto a cycle of {period} segments",
+                          guess, x, mode, t, len(watch.crossings), seeds=watch.seeds() if seeds else ())
+        if escaped:
+            break
+    kind, message, lyap = _diagnose(stepper, watch.crossings, x, mode, t, scale, escaped)
+    return Motion(kind, message, None, x, mode, t, len(watch.crossings), lyap, watch.seeds() if seeds else ())
+
+
+def model_scale(stepper: Stepper, x0: np.ndarray) -> float:
+    """The size against which growth is judged: max of ‖x0‖∞, the equilibria −A⁻¹b of the affine
+    modes and the distances |h(0)| / ‖∇h(0)‖ of the guards from the origin (a positive floor when all vanish)."""
+    system, p = stepper.system, stepper.p
+    sizes = [float(np.max(np.abs(x0)))]
+    fns = functions_of(system)
+    for name, mode in system.modes.items():
+        if mode.affine:
+            A, b = fns.affine_parts(name)(p)
+            try:
+                sizes.append(float(np.max(np.abs(np.linalg.solve(A, b)), initial=0.0)))
+            except np.linalg.LinAlgError:
+                pass
+    if system.events:
+        h, h_x = fns.event_geometry()(np.zeros(system.n), p)
+        for hk, gk in zip(np.atleast_1d(h), np.atleast_2d(h_x)):
+            norm = float(np.max(np.abs(gk)))
+            if norm > 0:
+                sizes.append(abs(float(hk)) / norm)
+    finite = [s for s in sizes if np.isfinite(s)]
+    return max(max(finite, default=0.0), np.finfo(float).tiny ** 0.5)
+
+
+# ---------------------------------------------------------------------- first returns
+class _Returns:
+    """The crossings so far, indexed by label, with the first-return test and the seeds."""
+
+    def __init__(self, rtol: float):
+        self.rtol = rtol
+        self.crossings: list[Crossing] = []
+        self.by_label: dict[tuple[str, str, str], list[int]] = defaultdict(list)
+
+    def extend(self, new: list[Crossing]) -> int | None:
+        """Add crossings; the period P of a first return at the newest crossing, or None."""
+        for c in new:
+            self.by_label[_label(c)].append(len(self.crossings))
+            self.crossings.append(c)
+        if not self.crossings:
+            return None
+        i = len(self.crossings) - 1
+        earlier = self.by_label[_label(self.crossings[i])][:-1]
+        if not earlier:
+            return None
+        after = np.array([self.crossings[j].state_after for j in earlier])
+        now = self.crossings[i].state_after
+        sizes = np.maximum(np.max(np.abs(after), axis=1), float(np.max(np.abs(now))))
+        close = np.flatnonzero(np.max(np.abs(after - now), axis=1) <= self.rtol * sizes)
+        for j in (earlier[k] for k in close[::-1]):
+            P = i - j
+            if j - P + 1 >= 0 and self._recurs(i, j, P):
+                return P
+        return None
+
+    def _recurs(self, i: int, j: int, P: int) -> bool:
+        a = self.crossings[i - P + 1:i + 1]
+        b = self.crossings[j - P + 1:j + 1]
+        if any(_label(u) != _label(v) for u, v in zip(a, b)):
+            return False
+        A = np.array([u.state_after for u in a])
+        B = np.array([v.state_after for v in b])
+        size = max(float(np.max(np.abs(A))), float(np.max(np.abs(B))), np.finfo(float).tiny)
+        return bool(np.max(np.abs(A - B)) <= self.rtol * size)
+
+    def seeds(self, most: int = 3) -> tuple[Guess, ...]:
+        """Guesses from the closest near-recurrences among the first :data:`SEED_WINDOW` crossings, one per lag."""
+        C = self.crossings[:SEED_WINDOW]
+        if len(C) < 2:
+            return ()
+        states = np.array([c.state_after for c in C])
+        size = max(float(np.max(np.abs(states))), np.finfo(float).tiny)
+        best: dict[int, tuple[float, int]] = {}
+        for idx in self.by_label.values():
+            idx = np.array([k for k in idx if k < len(C)], dtype=int)
+            if idx.size < 2:
+                continue
+            u, v = np.tril_indices(idx.size, -1)
+            d = np.max(np.abs(states[idx[u]] - states[idx[v]]), axis=1) / size
+            keep = d <= SEED_TOL
+            for lag, dist, end in zip(idx[u][keep] - idx[v][keep], d[keep], idx[u][keep]):
+                if lag not in best or dist < best[lag][0]:
+                    best[int(lag)] = (float(dist), int(end))
+        ranked = sorted(best.items(), key=lambda kv: kv[1][0])[:most]
+        return tuple(_guess_from(C[:end + 1], lag) for lag, (_, end) in ranked)
+
+
+def _label(c: Crossing) -> tuple[str, str, str]:
+    return (c.mode, c.event, c.to)
+
+
+def _guess_from(crossings: list[Crossing], P: int) -> Guess:
+    last = crossings[-(P + 1):]
+    sig = Signature([(last[k].to, last[k + 1].event) for k in range(P)])
+    states = np.array([last[k].state_after for k in range(P)])
+    durations = np.array([last[k + 1].t - last[k].t for k in range(P)])
+    return Guess(sig, states, durations)
+
+
+# ---------------------------------------------------------------------- diagnosis
+def _diagnose(stepper: Stepper, crossings: list[Crossing], x: np.ndarray, mode: str, t: float, scale: float,
+              escaped: bool) -> tuple[str, str, tuple[float, float] | None]:
+    here = f"in mode {mode!r} at x = {_short(x)}"
+    if escaped:
+        return ("unbounded", f"the motion from this start is unbounded: ‖x‖∞ passed {ESCAPE:.0e} × the model's scale "
+                f"({scale:.3g}) at t = {t:.6g}, {here}", None)
+    speed = float(np.linalg.norm(stepper.fns.rhs(mode)(x, stepper.p)[0]))
+    last = crossings[-1].t if crossings else 0.0
+    if _at_rest(stepper, x, mode, scale):
+        return ("equilibrium", f"the motion from this start comes to rest {here} (|f| = {speed:.1e} at t = {t:.6g}; "
+                f"no event after t = {last:.6g})", None)
+    recent = [c for c in crossings if c.t > t / 2]
+    if len(recent) < 2:
+        omega = _linear_centre(stepper, mode)
+        if omega is not None:
+            return ("centre", f"the motion from this start circles in mode {mode!r} without events: its eigenvalues "
+                    f"±{omega:.6g}i lie on the imaginary axis, a linear centre — a continuum of cycles of period "
+                    f"{2 * np.pi / omega:.6g}, none isolated", None)
+        return ("undecided", f"by t = {t:.6g} the motion from this start stays {here} without events, neither at rest "
+                f"(|f| = {speed:.3g}) nor past {ESCAPE:.0e} × the model's scale; raise t_max to decide", None)
+    states = np.array([c.state_after for c in recent])
+    half = len(states) // 2
+    spread_early = float(np.max(np.ptp(states[:half], axis=0))) if half else 0.0
+    spread_late = float(np.max(np.ptp(states[half:], axis=0)))
+    size = float(np.max(np.abs(states)))
+    if spread_late <= 1e-7 * max(size, scale) or (spread_early > 0 and spread_late < 0.5 * spread_early):
+        limit = _short(states[-1])
+        return ("equilibrium", f"the motion from this start converges towards x ≈ {limit}: the states at its events "
+                f"contract (spread {spread_early:.3g} → {spread_late:.3g} over the second half of t ≤ {t:.6g}), through "
+                "ever smaller cycles or a Zeno accumulation", None)
+    if spread_early > 0 and spread_late > 2 * spread_early:
+        return ("undecided", f"by t = {t:.6g} the motion from this start is still growing (spread of its event states "
+                f"{spread_early:.3g} → {spread_late:.3g}, ‖x‖∞ ≤ {size:.3g}) but stays below {ESCAPE:.0e} × the model's "
+                "scale; raise t_max to see whether it is unbounded", None)
+    lam, band = event_lyapunov(stepper, recent)
+    if lam - band > 0:
+        verdict = "chaotic: a positive exponent beyond its 2σ band"
+    elif lam + band < 0:
+        verdict = "still contracting: a cycle or equilibrium may be reached after t_max"
+    else:
+        verdict = "no positive exponent detected (quasi-periodic motion, a long period or a long transient)"
+    return ("aperiodic", f"the motion from this start is bounded (‖x‖∞ ≤ {size:.3g}) and does not repeat within t = "
+            f"{t:.6g} ({len(crossings)} events, none recurring to rtol); the largest Lyapunov exponent of its event map "
+            f"is {lam:.4g} ± {band:.2g} per time unit over {len(recent)} events: {verdict}", (lam, band))
+
+
+def event_lyapunov(stepper: Stepper, crossings: list[Crossing], blocks: int = 8) -> tuple[float, float]:
+    """Largest Lyapunov exponent (per unit time) of the event map along consecutive ``crossings``, and a 2σ band.
+
+    The tangent vector v is carried through each segment by J = G_x (I − f hₓ/(hₓ f)) Φ (Φ the flow's
+    state Jacobian, f the field and hₓ the guard gradient at the event, G_x the reset's Jacobian) and
+    renormalised; λ = Σ log‖J v‖ / Σ τ, the band 2σ/√B from B blocks.
+    """
+    system, fns, p = stepper.system, stepper.fns, stepper.p
+    rng = np.random.default_rng(7)
+    v = rng.standard_normal(system.n)
+    v /= np.linalg.norm(v)
+    logs, taus = [], []
+    for prev, c in zip(crossings[:-1], crossings[1:]):
+        tau = c.t - prev.t
+        _, Phi, f = fns.flow_numeric(prev.to)(prev.state_after, tau, p)
+        tr = fns.transition_index[(c.mode, c.event, c.to)]
+        _, G_x, _, h_x, _ = (np.array(a, dtype=float) for a in fns.jump(tr)(c.state, p))
+        h_x = h_x.reshape(1, -1)
+        rate = float(h_x @ f)
+        P = np.eye(system.n) - np.outer(f, h_x) / rate if rate != 0 else np.eye(system.n)
+        w = G_x @ P @ (Phi @ v)
+        norm = float(np.linalg.norm(w))
+        if not np.isfinite(norm) or norm == 0.0:
+            break
+        logs.append(np.log(norm))
+        taus.append(tau)
+        v = w / norm
+    if not taus or sum(taus) <= 0:
+        return 0.0, np.inf
+    logs, taus = np.array(logs), np.array(taus)
+    lam = float(logs.sum() / taus.sum())
+    parts = [(lg.sum() / tt.sum()) for lg, tt in zip(np.array_split(logs, blocks), np.array_split(taus, blocks))
+             if tt.size and tt.sum() > 0]
+    band = 2 * float(np.std(parts)) / np.sqrt(len(parts)) if len(parts) > 1 else np.inf
+    return lam, band
+
+
+def _at_rest(stepper: Stepper, x: np.ndarray, mode: str, scale: float) -> bool:
+    """|f(x)| ≤ 1e-8 ρ max(|x|, scale): the field vanishes to rounding on the model's own scales."""
+    speed = float(np.linalg.norm(stepper.fns.rhs(mode)(x, stepper.p)[0]))
+    return speed <= 1e-8 * stepper.rate * max(float(np.linalg.norm(x)), scale)
+
+
+def _linear_centre(stepper: Stepper, mode: str) -> float | None:
+    """ω when affine ``mode`` has eigenvalues ±iω only on the imaginary axis (a linear centre), else None."""
+    if not stepper.system.mode(mode).affine:
+        return None
+    A, _ = stepper.fns.affine_parts(mode)(stepper.p)
+    ev = np.linalg.eigvals(A)
+    rho = float(np.max(np.abs(ev), initial=0.0))
+    if rho == 0 or np.max(np.abs(ev.real)) > 1e-10 * rho:
+        return None
+    return float(np.max(np.abs(ev.imag)))
+
+
+def _short(x: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v:.6g}" for v in np.asarray(x, dtype=float)) + "]"
