@@ -10,7 +10,7 @@ Model → signature and guess → shooting problem → :class:`Orbit`:
 
 from . import _threads  # noqa: F401  (first: before NumPy loads its BLAS)
 from .branch import Branch, BranchEvent, BranchPoint
-from .census import Box, Census, Equilibrium, Outcome, census
+from .census import Box, Census, CensusMeasure, Equilibrium, Outcome, census
 from .charts import Chart, chart
 from .codim2 import Curve, continue_event
 from .continuation import Continuation, continuation, switch_branch
@@ -41,6 +41,7 @@ __all__ = [
     "BranchPoint",
     "Box",
     "Census",
+    "CensusMeasure",
     "Chart",
     "Continuation",
     "Crossing",

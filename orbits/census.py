@@ -257,6 +257,45 @@ class Census:
             raise ModelError(f"{target} is not a complete census file ({type(exc).__name__}: {exc})") from None
 
 
+CENSUS_MEASURES = ("attracting", "cycles", "unstable", "coexistence")
+"""What :class:`CensusMeasure` counts: stable cycles; all cycles; unstable cycles; attractors (stable cycles and
+equilibria that some start reached) when there are at least two, else 0."""
+
+
+@dataclass(frozen=True)
+class CensusMeasure:
+    """A chart task: ``measure(x, y)`` runs a census of ``system`` at {x_name: x, y_name: y} (over ``params``)
+    and counts what :data:`CENSUS_MEASURES` names. Picklable, so :func:`orbits.chart` can spread it."""
+
+    system: HybridSystem
+    x_name: str
+    y_name: str
+    starts: Box | tuple
+    measure: str = "attracting"
+    params: tuple = ()
+    options: tuple = ()
+
+    def __post_init__(self):
+        if self.measure not in CENSUS_MEASURES:
+            raise ModelError(f"census measure must be one of {list(CENSUS_MEASURES)}, got {self.measure!r}")
+        self.system.params.index(self.x_name)
+        self.system.params.index(self.y_name)
+
+    def __call__(self, x: float, y: float) -> float:
+        c = census(self.system, self.starts, params={**dict(self.params), self.x_name: x, self.y_name: y},
+                   workers=1, progress=False, **dict(self.options))
+        stable = len(c.attracting)
+        if self.measure == "attracting":
+            return float(stable)
+        if self.measure == "cycles":
+            return float(len(c.cycles))
+        if self.measure == "unstable":
+            return float(len(c.cycles) - stable)
+        reached = {o.equilibrium for o in c.outcomes if o.kind == "equilibrium"}
+        attractors = stable + len(reached)
+        return float(attractors) if attractors >= 2 else 0.0
+
+
 def fingerprint(system: HybridSystem) -> dict:
     """The names that identify a system's structure: states, parameters, modes and events."""
     return {"states": list(system.states.names), "params": list(system.params.names), "modes": list(system.modes),

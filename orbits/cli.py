@@ -3,12 +3,14 @@
     orbits find MODEL [-p name=value ...] [--x0 v1,v2,...] [--mode M] [--json]
     orbits continue MODEL PARAM LOW HIGH [-p ...] [--signature-changes] [--out FILE] [--plot FILE.png] [--json]
     orbits chart MODEL --x NAME LOW HIGH N --y NAME LOW HIGH N [--measure M] [--workers N | --scheduler ADDR]
+    orbits census MODEL [--lo v1,v2,... --hi v1,v2,... -n N] [--workers N | --scheduler ADDR] [--out FILE] [--plot FILE.png]
     orbits reproduce [--quick] [--out DIR]
 
 MODEL is a bundled model's name (``orbits find --list``) or a Python file that defines ``system``
 (a HybridSystem), ``x0`` and ``mode``. ``find`` simulates from x0 until the motion settles onto a
 cycle and solves it exactly; ``continue`` follows that cycle in a parameter; ``chart`` evaluates a
-measure of the settled cycle over a parameter grid, in parallel; ``reproduce`` runs the studies of the
+measure of the settled cycle over a parameter grid, in parallel; ``census`` searches many starts (forward,
+reverse time, transient near-recurrences, deflation) for every cycle, stable and unstable; ``reproduce`` runs the studies of the
 three founding papers and writes ``out/report.html``.
 """
 
@@ -104,6 +106,26 @@ def _parser() -> argparse.ArgumentParser:
     ch.add_argument("--json", action="store_true", help="print the chart as JSON")
     ch.set_defaults(run=_chart)
 
+    cen = sub.add_parser("census", help="every periodic orbit found from many starts, stable and unstable",
+                         description="Simulate MODEL from a Sobol set of starts in the box LO..HI (each start's mode "
+                         "from the model's declared regions), forward and in reverse time; solve every cycle reached "
+                         "or passed near exactly, deflate each signature for more; report the cycles with their "
+                         "stability, the equilibria, what each start did, and what the search does not exclude. "
+                         "Without --lo/--hi the census runs from the model's own start alone.")
+    model_args(cen)
+    cen.add_argument("--lo", help="lower corner of the box of starts, comma-separated")
+    cen.add_argument("--hi", help="upper corner of the box of starts, comma-separated")
+    cen.add_argument("-n", "--starts", type=int, default=64, help="number of starts in the box (default 64)")
+    cen.add_argument("--seed", type=int, default=0, help="seed of the Sobol set (default 0)")
+    cen.add_argument("--no-reverse", action="store_true", help="do not simulate in reverse time")
+    cen.add_argument("--workers", type=int, default=1, help="local worker processes (default 1 = serial)")
+    cen.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    cen.add_argument("--out", help="save the census as OUT.json")
+    cen.add_argument("--plot", help="save the phase portrait (PNG) in the first two states, or --axes")
+    cen.add_argument("--axes", nargs=2, metavar=("X", "Y"), help="the states of the phase portrait")
+    cen.add_argument("--json", action="store_true", help="print the cycles and basin fractions as JSON")
+    cen.set_defaults(run=_census)
+
     rep = sub.add_parser("reproduce", help="run the studies of the three papers and write out/report.html",
                          description="Run every study (Shen & Wang, Ruderman, Kollár & Stépán continuous and sampled), "
                          "then write a self-contained HTML report of their figures, key numbers, the papers' claims "
@@ -180,6 +202,45 @@ def _chart(args) -> int:
         print(f"{args.measure} over {result.values.shape[1]} × {result.values.shape[0]} points: cycle found at "
               f"{int(found.sum())}, none at {int((~found).sum())}")
     return 0
+
+
+def _census(args) -> int:
+    from .census import Box, census
+
+    system, x0, mode = _start(args)
+    params = _params(args.param)
+    if (args.lo is None) != (args.hi is None):
+        raise ModelError("give both --lo and --hi (the corners of the box of starts), or neither")
+    if args.lo is not None:
+        starts = Box(_numbers(args.lo, "--lo"), _numbers(args.hi, "--hi"), args.starts, seed=args.seed)
+    else:
+        starts = [(x0, mode)]
+    result = census(system, starts, params=params, t_max=args.t_max, reverse=not args.no_reverse,
+                    workers=args.workers, scheduler=args.scheduler)
+    if args.out:
+        result.save(args.out)
+    if args.plot:
+        x, y = args.axes or system.states.names[:2]
+        _save_plot(lambda ax: result.plot(x, y, ax=ax), args.plot)
+    if args.json:
+        print(json.dumps({"cycles": [c.to_dict() for c in result.cycles], "sources": result.sources,
+                          "basin_fractions": result.basin_fractions, "summary": result.summary()}, indent=2))
+    else:
+        print(result.summary())
+        for i, (c, src) in enumerate(zip(result.cycles, result.sources)):
+            print(f"  cycle {i}: period {c.period:.12g}, {'stable' if c.is_stable else 'unstable'}, "
+                  f"max |μ| {np.max(np.abs(c.multipliers), initial=0.0):.6g}, {len(c.signature)} segments, "
+                  f"found by {', '.join(src)}")
+        for k, v in result.basin_fractions.items():
+            print(f"  starts → {k}: {v:.3f}")
+    return 0
+
+
+def _numbers(text: str, what: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ModelError(f"{what} must be comma-separated numbers, got {text!r}") from None
 
 
 def _reproduce(args) -> int:

@@ -291,7 +291,7 @@ def event_lyapunov(stepper: Stepper, crossings: list[Crossing], blocks: int = 8)
         _, Phi, f = fns.flow_numeric(prev.to)(prev.state_after, tau, p)
         tr = fns.transition_index[(c.mode, c.event, c.to)]
         _, G_x, _, h_x, _ = (np.array(a, dtype=float) for a in fns.jump(tr)(c.state, p))
-        h_x = h_x.reshape(1, -1)
+        h_x = h_x.reshape(-1)
         rate = float(h_x @ f)
         P = np.eye(system.n) - np.outer(f, h_x) / rate if rate != 0 else np.eye(system.n)
         w = G_x @ P @ (Phi @ v)
@@ -307,7 +307,7 @@ def event_lyapunov(stepper: Stepper, crossings: list[Crossing], blocks: int = 8)
     lam = float(logs.sum() / taus.sum())
     parts = [(lg.sum() / tt.sum()) for lg, tt in zip(np.array_split(logs, blocks), np.array_split(taus, blocks))
              if tt.size and tt.sum() > 0]
-    band = 2 * float(np.std(parts)) / np.sqrt(len(parts)) if len(parts) > 1 else np.inf
+    band = 2 * float(np.std(parts)) / float(np.sqrt(len(parts))) if len(parts) > 1 else float("inf")
     return lam, band
 
 
