@@ -304,8 +304,9 @@ def fingerprint(system: HybridSystem) -> dict:
 
 def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str, float] | None = None,
            t_max: float | None = None, rtol: float = 1e-7, reverse: bool = True, deflation: bool = True,
-           seeds: Sequence[Guess] = (), solver: Shooting | None = None, workers: int | None = 1,
-           scheduler: str | None = None, progress: bool | None = None) -> Census:
+           seeds: Sequence[Guess] = (), folds: tuple[str, tuple[float, float]] | None = None,
+           solver: Shooting | None = None, workers: int | None = 1, scheduler: str | None = None,
+           progress: bool | None = None) -> Census:
     """Search for the periodic orbits of ``system`` from ``starts`` (see the module docstring).
 
     Parameters
@@ -318,6 +319,9 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
     reverse : also simulate each start in reverse time (:meth:`orbits.HybridSystem.reversed`).
     deflation : run deflated Newton on every signature found.
     seeds : extra guesses (:class:`orbits.Guess`), e.g. describing-function seeds.
+    folds : ``(parameter, (low, high))``: continue every cycle found in that parameter within the bounds;
+        where its branch comes back to the census's value (past a fold), the orbit there is solved and added
+        (source ``"fold"``): the saddle or unstable partner of a cycle that the fold joins it to.
     solver : the :class:`Shooting` for cycles reached forward (seeds and reverse cycles use its Newton).
     workers, scheduler, progress : as for :func:`orbits.chart`: 1 serial, None or > 1 local processes,
         ``scheduler="tcp://..."`` a Dask cluster; a progress bar over starts.
@@ -366,11 +370,14 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
             catalogue.add(solve_guess(system, g, p, replace(solver, method="newton")), "seed")
         except OrbitsError as exc:
             notes.append(f"seed {g.signature}: {exc}")
+    if folds is not None:
+        _through_folds(catalogue, folds, p, solver, notes)
     deflated = _deflate(catalogue, guesses, p, solver, notes) if deflation else 0
     equilibria = _equilibria(system, p, results)
     outcomes = tuple(_outcome(r, catalogue, equilibria) for r in results)
     searched = {"starts": described, "n_starts": len(pairs), "t_max": horizon, "rtol": rtol, "reverse": reverse,
-                "reverse_skipped": skipped, "seeds": len(seeds), "deflated": deflated}
+                "reverse_skipped": skipped, "seeds": len(seeds), "deflated": deflated,
+                "folds": None if folds is None else [folds[0], list(folds[1])]}
     return Census(system, system.param_dict(p), tuple(catalogue.orbits), tuple(tuple(s) for s in catalogue.sources),
                   tuple(equilibria), outcomes, searched, tuple(dict.fromkeys(notes)))
 
@@ -569,6 +576,36 @@ def _deflate(catalogue: _Catalogue, guesses: list[Guess], p: np.ndarray, solver:
             except OrbitsError as exc:
                 notes.append(f"deflation on {sig}: {exc}")
     return len(done)
+
+
+def _through_folds(catalogue: _Catalogue, folds: tuple[str, tuple[float, float]], p: np.ndarray, solver: Shooting,
+                   notes: list[str]) -> None:
+    """Continue each cycle in ``folds[0]``; every later return of its branch to the census's value is solved."""
+    from .continuation import continuation
+
+    try:
+        name, bounds = folds
+        index = catalogue.system.params.index(name)
+    except (TypeError, ValueError):
+        raise ModelError(f"folds must be (parameter name, (low, high)), got {folds!r}") from None
+    here = float(p[index])
+    newton = replace(solver, method="newton")
+    for orbit in list(catalogue.orbits):
+        try:
+            branch = continuation(orbit, name, bounds, progress=False)
+        except OrbitsError as exc:
+            notes.append(f"continuation in {name} from the cycle of period {orbit.period:.6g}: {exc}")
+            continue
+        pts = branch.points
+        for a, b in zip(pts[:-1], pts[1:]):
+            if (a.value - here) * (b.value - here) >= 0 or min(abs(a.value - here), abs(b.value - here)) == 0:
+                continue
+            near = a if abs(a.value - here) < abs(b.value - here) else b
+            try:
+                found = solve_guess(catalogue.system, Guess(near.signature, near.states, near.durations), p, newton)
+            except OrbitsError:
+                continue
+            catalogue.add(found, "fold")
 
 
 # ---------------------------------------------------------------------- equilibria and outcomes

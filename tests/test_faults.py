@@ -87,7 +87,7 @@ def test_a_field_that_is_not_finite_inside_a_segment_is_named(rhs, what):
     with pytest.raises(orbits.SimulationError, match=f"mode 'up' .*{what}"):
         orbits.simulate(s, [0.0, 3.0], "up", 10.0)
     # find_orbit's settling run stops once ‖x‖ passes 10⁶ × the model's scale: unbounded, before the blow-up
-    with pytest.raises(orbits.OrbitsError, match=f"mode 'up' .*({what}|unbounded)"):
+    with pytest.raises(orbits.OrbitsError, match=f"mode 'up' .*{what}|unbounded.*in mode 'up'"):
         orbits.find_orbit(s, x0=[0.0, 3.0], mode="up")
     # shooting from a guess integrates the same segment with CVODES, inside CasADi
     for solver in (orbits.Shooting(), orbits.Shooting(method="newton")):
