@@ -182,8 +182,11 @@ class Census:
         kinds = {k: sum(o.kind == k for o in self.outcomes) for k in OUTCOME_KINDS}
         fates = ", ".join(f"{v} {k}" for k, v in kinds.items() if v)
         skipped = f"; reverse time skipped: {'; '.join(s['reverse_skipped'])}" if s["reverse_skipped"] else ""
-        what = (f"{len(self.cycles)} cycle{'s' if len(self.cycles) != 1 else ''} ({'; '.join(found)})" if found
-                else "no periodic orbit")
+        what = (f"{len(self.cycles)} isolated cycle{'s' if len(self.cycles) != 1 else ''} ({'; '.join(found)})"
+                if found else "no isolated periodic orbit")
+        if kinds["centre"]:
+            what += (f" ({kinds['centre']} start{'s' if kinds['centre'] != 1 else ''} lie on a centre: a continuum of "
+                     "cycles, none isolated)")
         return (f"Census of {self.system.name!r} at {self.params}: {s['starts']}, each simulated to t = "
                 f"{s['t_max']:.6g} forward{' and in reverse time' if s['reverse'] else ''}, with transient "
                 f"near-recurrences, {s['seeds']} user seeds and deflation on {s['deflated']} signature"
@@ -417,12 +420,17 @@ def _batches(pairs: list, workers: int | None, scheduler: str | None) -> list[li
 
 
 # ---------------------------------------------------------------------- one start (runs in a worker)
+GUESS_MATCH = 1e-5
+"""A guess within this (relative) of an orbit already solved in the same batch is that orbit: not solved again."""
+
+
 def _survey_batch(system: HybridSystem, rev: HybridSystem | None, p: np.ndarray, t_max: float, rtol: float,
                   solver: Shooting, pairs: list) -> list[dict]:
-    return [_survey_start(system, rev, p, t_max, rtol, solver, x0, mode) for x0, mode in pairs]
+    solved: list[Orbit] = []
+    return [_survey_start(system, rev, p, t_max, rtol, solver, x0, mode, solved) for x0, mode in pairs]
 
 
-def _survey_start(system, rev, p, t_max, rtol, solver, x0, mode) -> dict:
+def _survey_start(system, rev, p, t_max, rtol, solver, x0, mode, solved: list[Orbit]) -> dict:
     out = {"start": np.asarray(x0, float), "mode": mode, "orbits": [], "guesses": [], "notes": [], "lyapunov": None,
            "final": None, "final_mode": mode, "forward_source": None}
     try:
@@ -447,9 +455,16 @@ def _survey_start(system, rev, p, t_max, rtol, solver, x0, mode) -> dict:
     newton = replace(solver, method="newton")
     for source, g in candidates:
         out["guesses"].append(_guess_data(g))
+        orbit = next((o for o in solved if same_orbit(o, g, GUESS_MATCH)), None)
+        if orbit is not None:
+            out["orbits"].append((source, _orbit_data(orbit)))
+            if source == "forward":
+                out["forward_source"] = len(out["orbits"]) - 1
+            continue
         try:
             refuse_centre(system, g, p)
             orbit = solve_guess(system, g, p, solver if source == "forward" else newton)
+            solved.append(orbit)
         except NoCycleFound as exc:
             if source == "forward" and exc.status == "centre":
                 out.update(kind="centre", message=str(exc))
@@ -524,22 +539,26 @@ def primitive(orbit: Orbit) -> Orbit:
     return orbit
 
 
-def same_orbit(a: Orbit, b: Orbit) -> bool:
-    """True when ``b`` is ``a`` started at another segment (states and durations within :data:`SAME_TOL`)."""
-    if len(a.signature) != len(b.signature) or not _close(np.array([a.period]), np.array([b.period])):
+def same_orbit(a: Orbit | Guess, b: Orbit | Guess, tol: float = SAME_TOL) -> bool:
+    """True when ``b`` is ``a`` started at another segment (states and durations within ``tol``, relative)."""
+    if len(a.signature) != len(b.signature):
+        return False
+    if not _close(np.array([np.sum(a.durations)]), np.array([np.sum(b.durations)]), tol):
         return False
     N = len(a.signature)
     for k in range(N):
         if a.signature.rotated(k) == b.signature:
             order = np.roll(np.arange(N), -k)
-            if _close(a.states[order], b.states) and _close(a.durations[order], b.durations):
+            if _close(np.asarray(a.states)[order], b.states, tol) and _close(np.asarray(a.durations)[order],
+                                                                              b.durations, tol):
                 return True
     return False
 
 
-def _close(u: np.ndarray, v: np.ndarray) -> bool:
+def _close(u: np.ndarray, v: np.ndarray, tol: float = SAME_TOL) -> bool:
+    u, v = np.asarray(u, dtype=float), np.asarray(v, dtype=float)
     size = max(float(np.max(np.abs(u), initial=0.0)), float(np.max(np.abs(v), initial=0.0)), np.finfo(float).tiny)
-    return bool(np.max(np.abs(np.asarray(u) - np.asarray(v)), initial=0.0) <= SAME_TOL * size)
+    return bool(np.max(np.abs(u - v), initial=0.0) <= tol * size)
 
 
 def _deflate(catalogue: _Catalogue, guesses: list[Guess], p: np.ndarray, solver: Shooting, notes: list[str]) -> int:

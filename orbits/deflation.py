@@ -25,6 +25,8 @@ from .shooting import ShootingProblem
 
 POWER = 2.0
 SHIFT = 1.0
+FAR = 1e100
+"""Iterates this far from a known root have diverged: the run stops (before any arithmetic overflows)."""
 
 
 @dataclass(frozen=True)
@@ -68,10 +70,12 @@ def deflated_newton(problem: ShootingProblem, z0: np.ndarray, p: np.ndarray, kno
         w = np.zeros_like(z)
         for zi in known:
             d = z - zi
-            dist = float(np.linalg.norm(d))
-            if dist == 0.0:
+            dist = float(np.max(np.abs(d)))
+            if dist == 0.0 or not np.isfinite(dist) or dist > FAR:
                 return best
-            w += -power * dist ** (-power - 2) * d / (dist ** (-power) + shift)
+            dist = dist * float(np.linalg.norm(d / dist))  # the 2-norm without overflow
+            # w_i = −q d ‖d‖^(−q−2) / (‖d‖^(−q) + σ), written to stay finite for ‖d‖ → 0
+            w += -power * d / (dist ** 2 * (1.0 + shift * dist ** power))
         try:
             step = np.linalg.solve(J + np.outer(F, w), -F)
         except np.linalg.LinAlgError:

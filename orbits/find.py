@@ -17,7 +17,7 @@ from .admissibility import violations
 from .errors import AdmissibilityError, ModelError, NoCycleFound, OrbitNotFound
 from .functions import functions_of
 from .guess import Guess, follow
-from .motion import settle
+from .motion import CENSUS_HINT, settle
 from .orbit import Orbit
 from .shooting import Shooting, ShootingProblem, nodes_for, shooting_problem
 from .signature import Signature, transitions_of
@@ -71,7 +71,8 @@ def refuse_centre(system: HybridSystem, guess: Guess, p: np.ndarray) -> None:
         raise NoCycleFound(
             f"the motion from this start lies on a centre, a continuum of cycles: the cycle through it (period "
             f"{period:.9g}, {len(guess.signature)} segments) has a multiplier {near[0].real:.12g} = 1 besides the "
-            "trivial one, so neighbouring starts are periodic too and no cycle here is isolated",
+            "trivial one, so neighbouring starts are periodic too and no cycle here is isolated; orbits.census "
+            "names the starts that lie on it",
             status="centre", details={"period": period, "signature": guess.signature.as_list(),
                                       "states": guess.states.tolist(), "durations": guess.durations.tolist()})
 
@@ -130,7 +131,8 @@ def _refuse_equilibrium(system: HybridSystem, signature: Signature, states: np.n
     if max(speeds) <= 1e-9 * scale:
         raise NoCycleFound(
             f"the shooting solution collapsed onto an equilibrium (x = {np.round(states[0], 10).tolist()}, |f| ≤ "
-            f"{max(speeds):.1e} at every segment start): no cycle with the signature {signature} near the guess",
+            f"{max(speeds):.1e} at every segment start): no cycle with the signature {signature} near this guess; "
+            f"{CENSUS_HINT}",
             status="equilibrium")
 
 
@@ -156,7 +158,7 @@ def _refuse_collapse(system: HybridSystem, signature: Signature, states: np.ndar
         raise NoCycleFound(
             f"the shooting solution collapsed onto a point: its period {period:.3e} is {period * rate:.1e} of the "
             f"fastest time scale of its modes (1/|λ|max = {1 / rate:.3g}); it is the limit of a Zeno motion or of an "
-            f"equilibrium on a switching surface, not a cycle (x ≈ {np.round(states[0], 12).tolist()})",
+            f"equilibrium on a switching surface, not a cycle (x ≈ {np.round(states[0], 12).tolist()}); {CENSUS_HINT}",
             status="collapsed")
 
 

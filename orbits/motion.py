@@ -47,6 +47,8 @@ SEED_WINDOW = 512
 SEED_TOL = 0.3
 """Largest relative distance ‖a_i − a_j‖ / s of a near-recurrence kept as a seed."""
 KINDS = ("cycle", "equilibrium", "unbounded", "aperiodic", "centre", "undecided")
+CENSUS_HINT = "orbits.census searches many starts, forward and in reverse time, for cycles stable and unstable"
+"""Appended to every NoCycleFound about one start: one start cannot show that no cycle exists."""
 
 
 @dataclass(frozen=True)
@@ -83,8 +85,7 @@ def settle(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float |
     motion = survey(system, x0, mode, p, t_max=t_max, rtol=rtol, max_events=max_events, seeds=False)
     if motion.guess is not None:
         return motion.guess
-    raise NoCycleFound(motion.message + "; orbits.census searches many starts, forward and in reverse time, "
-                       "for cycles stable and unstable", status=motion.kind,
+    raise NoCycleFound(f"{motion.message}; {CENSUS_HINT}", status=motion.kind,
                        details={"t": motion.t, "events": motion.events, "lyapunov": motion.lyapunov})
 
 
@@ -113,10 +114,12 @@ def survey(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float |
     chunk = min(t_max, 25.0 / stepper.rate)  # grows 1.5× per chunk: cheap checks early, few late
     watch = _Returns(rtol)
     t, escaped = 0.0, False
+    peaks: list[tuple[float, float]] = []  # (end time, ‖x‖∞ over the chunk): the size of the motion, not of its events
     while t < t_max and len(watch.crossings) <= max_events:
         sim = simulate_from(stepper, x, mode, min(chunk, t_max - t), max_events=max_events, t0=t)
         chunk *= 1.5
         t, x, mode, escaped = sim.final_time, sim.final_state, sim.final_mode, sim.escaped
+        peaks.append((t, float(np.max(np.abs(sim.x)))))
         period = watch.extend(sim.crossings)
         if not sim.crossings and _at_rest(stepper, x, mode, scale):
             break
@@ -126,7 +129,8 @@ def survey(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float |
                           guess, x, mode, t, len(watch.crossings), seeds=watch.seeds() if seeds else ())
         if escaped:
             break
-    kind, message, lyap = _diagnose(stepper, watch.crossings, x, mode, t, scale, escaped)
+    peak = max((m for end, m in peaks if end > t / 2), default=float(np.max(np.abs(x))))
+    kind, message, lyap = _diagnose(stepper, watch.crossings, x, mode, t, scale, escaped, peak)
     return Motion(kind, message, None, x, mode, t, len(watch.crossings), lyap, watch.seeds() if seeds else ())
 
 
@@ -229,7 +233,8 @@ def _guess_from(crossings: list[Crossing], P: int) -> Guess:
 
 # ---------------------------------------------------------------------- diagnosis
 def _diagnose(stepper: Stepper, crossings: list[Crossing], x: np.ndarray, mode: str, t: float, scale: float,
-              escaped: bool) -> tuple[str, str, tuple[float, float] | None]:
+              escaped: bool, peak: float) -> tuple[str, str, tuple[float, float] | None]:
+    """(kind, message, Lyapunov estimate) of a run that reached no cycle; ``peak`` is ‖x‖∞ over its later part."""
     here = f"in mode {mode!r} at x = {_short(x)}"
     if escaped:
         return ("unbounded", f"the motion from this start is unbounded: ‖x‖∞ passed {ESCAPE:.0e} × the model's scale "
@@ -260,7 +265,7 @@ def _diagnose(stepper: Stepper, crossings: list[Crossing], x: np.ndarray, mode: 
                 "ever smaller cycles or a Zeno accumulation", None)
     if spread_early > 0 and spread_late > 2 * spread_early:
         return ("undecided", f"by t = {t:.6g} the motion from this start is still growing (spread of its event states "
-                f"{spread_early:.3g} → {spread_late:.3g}, ‖x‖∞ ≤ {size:.3g}) but stays below {ESCAPE:.0e} × the model's "
+                f"{spread_early:.3g} → {spread_late:.3g}, ‖x‖∞ up to {peak:.3g}) but stays below {ESCAPE:.0e} × the model's "
                 "scale; raise t_max to see whether it is unbounded", None)
     lam, band = event_lyapunov(stepper, recent)
     if lam - band > 0:
@@ -269,7 +274,9 @@ def _diagnose(stepper: Stepper, crossings: list[Crossing], x: np.ndarray, mode: 
         verdict = "still contracting: a cycle or equilibrium may be reached after t_max"
     else:
         verdict = "no positive exponent detected (quasi-periodic motion, a long period or a long transient)"
-    return ("aperiodic", f"the motion from this start is bounded (‖x‖∞ ≤ {size:.3g}) and does not repeat within t = "
+    return ("aperiodic", f"the motion from this start stays bounded (largest ‖x‖∞ sampled over t ∈ [{t / 2:.6g}, "
+            f"{t:.6g}]: {peak:.4g}) "
+            f"and does not repeat within t = "
             f"{t:.6g} ({len(crossings)} events, none recurring to rtol); the largest Lyapunov exponent of its event map "
             f"is {lam:.4g} ± {band:.2g} per time unit over {len(recent)} events: {verdict}", (lam, band))
 
