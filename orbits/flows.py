@@ -34,8 +34,11 @@ noisy at about 1e-11 to 1e-10, so Newton polish cannot go below that (exact flow
 
 
 def function_name(*parts: str) -> str:
-    """A CasADi-legal Function name built from model names (which may hold dots or dashes)."""
-    return re.sub(r"\W", "_", "_".join(parts))
+    """A CasADi-legal Function name built from model names: CasADi takes only ASCII letters, digits and single
+    underscores, starting with a letter, so any other character (dots, dashes, non-ASCII letters) becomes an
+    underscore and runs of underscores one. The name is a label only: Functions are cached by key, not name."""
+    name = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9]", "_", "_".join(parts))).strip("_")
+    return name if name[:1].isalpha() else f"f_{name}"
 
 
 def augmented(mode: Mode, n: int) -> ca.SX:

@@ -33,6 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .errors import ModelError, OrbitsError
+from .flows import function_name
 from .memo import Memo
 from .numeric import NumericFunction
 from .system import Expr, HybridSystem, SymbolSet, _finite_number, as_column
@@ -114,8 +115,9 @@ class PiecewiseMap:
             x, p = self.states.vector, self.params.vector
             margins = [ca.mmin(pc.region) if pc.region.numel() else ca.SX(np.inf) for pc in self.pieces.values()]
             regions = NumericFunction(ca.Function("regions", [x, p], [ca.vertcat(*margins)]))
-            images = {name: NumericFunction(ca.Function(f"piece_{name}", [x, p], [pc.rhs, ca.densify(ca.jacobian(pc.rhs, x))]),
-                                            matrices=(1,)) for name, pc in self.pieces.items()}
+            images = {name: NumericFunction(ca.Function(function_name("piece", name), [x, p],
+                                                        [pc.rhs, ca.densify(ca.jacobian(pc.rhs, x))]), matrices=(1,))
+                      for name, pc in self.pieces.items()}
             return regions, images
         return self.cached("functions", build)
 

@@ -353,9 +353,12 @@ class _NLP:
             return f"{self.problem.describe_row(i)} off by {viol[i]:.3g}"
         kind, k, name, j, _ = self.rows[i - self.n_eq]
         seg = self.problem.signature[k]
-        where = {"sample": f"guard {name!r} on the wrong side at interior sample {j + 1} of segment {k + 1} ({seg.mode})",
-                 "direction": f"end event {name!r} of segment {k + 1} ({seg.mode}) met against its direction",
-                 "condition": f"condition of the transition {seg.mode} → {name} at the end of segment {k + 1}"}[kind]
+        if kind == "sample":
+            where = f"guard {name!r} on the wrong side at interior sample {j + 1} of segment {k + 1} ({seg.mode})"
+        elif kind == "direction":
+            where = f"end event {name!r} of segment {k + 1} ({seg.mode}) met against its direction"
+        else:
+            where = f"condition of the transition {seg.mode} → {name} at the end of segment {k + 1}"
         return f"{where}, by {viol[i]:.3g}"
 
 
