@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ModelError
-from .files import atomic_write, read_saved
+from .files import atomic_write, check_fingerprint, read_saved, result_path
 from .orbit import Orbit
 from .shooting import split_nodes
-from .signature import Signature
+from .signature import Signature, transitions_of
 from .system import HybridSystem
 
 FORMAT = "orbits.branch/1"
@@ -159,13 +159,14 @@ class Branch:
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:
         return {"format": FORMAT, "system": None if self.system is None else self.system.name,
+                "fingerprint": None if self.system is None else self.system.fingerprint(),
                 "parameter": self.parameter, "stops": self.stops, "points": [p.to_dict() for p in self.points],
                 "events": [e.to_dict() for e in self.events]}
 
     def save(self, path: str | os.PathLike) -> tuple[Path, Path]:
-        """Write ``path``.json (everything) and ``path``.csv (the frame), each atomically."""
-        base = Path(path).with_suffix("")
-        js, csv = base.with_suffix(".json"), base.with_suffix(".csv")
+        """Write ``path``.json (everything) and ``path``.csv (the frame), each atomically; the name is kept
+        whole (:func:`orbits.files.result_path`)."""
+        js, csv = result_path(path, ".json"), result_path(path, ".csv")
         atomic_write(js, json.dumps(self.to_dict(), indent=1))
         atomic_write(csv, self.frame.to_csv(index=False))
         return js, csv
@@ -173,16 +174,22 @@ class Branch:
     @classmethod
     def load(cls, path: str | os.PathLike, system: HybridSystem | None = None) -> Branch:
         """Read a branch written by :meth:`save` (give ``system`` to get orbits back from points)."""
-        js = Path(path).with_suffix(".json")
+        js = result_path(path, ".json")
         data = read_saved(js, FORMAT, "branch")
-        if system is not None and data.get("system") not in (None, system.name):
-            raise ModelError(f"{js} holds a branch of system {data['system']!r}, not {system.name!r}")
+        if system is not None:
+            if data.get("fingerprint") is not None:
+                check_fingerprint(data, system, js, "branch")
+            elif data.get("system") not in (None, system.name):
+                raise ModelError(f"{js} holds a branch of system {data['system']!r}, not {system.name!r}")
         try:
             points = [BranchPoint.from_dict(p) for p in data["points"]]
             events = [BranchEvent.from_dict(e, system) for e in data["events"]]
-        except (KeyError, TypeError, ValueError) as exc:
+            parameter, stops = str(data["parameter"]), dict(data.get("stops", {}))
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise ModelError(f"{js} is not a complete saved branch ({type(exc).__name__}: {exc})") from None
-        return cls(system, data["parameter"], points, events, dict(data.get("stops", {})))
+        for i, point in enumerate(points + [e.point for e in events]):
+            _check_point(point, system, js, i)
+        return cls(system, parameter, points, events, stops)
 
     def plot(self, y: str = "period", ax=None, label: str | None = None):
         """Plot ``y`` (a column of ``frame``) against the parameter: stable solid, unstable dashed, events
@@ -190,3 +197,19 @@ class Branch:
         from .plotting import plot_branch
 
         return plot_branch(self, y=y, ax=ax, label=label)
+
+
+def _check_point(point: BranchPoint, system: HybridSystem | None, path: Path, i: int) -> None:
+    """A loaded point must be finite and, with a system, fit its signature and state count."""
+    arrays = (point.params, point.states, point.durations, point.z)
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        raise ModelError(f"{path}: point {i} holds non-finite numbers; the file is damaged")
+    if point.states.ndim != 2 or point.states.shape[0] != len(point.signature) or point.durations.size != len(
+            point.signature):
+        raise ModelError(f"{path}: point {i} has {point.states.shape} states and {point.durations.size} durations for "
+                         f"a signature of {len(point.signature)} segments; the file is damaged")
+    if system is not None:
+        if point.states.shape[1] != system.n or point.params.size != len(system.params):
+            raise ModelError(f"{path}: point {i} does not fit system {system.name!r} ({system.n} states, "
+                             f"{len(system.params)} parameters)")
+        transitions_of(system, point.signature)

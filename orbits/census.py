@@ -35,7 +35,7 @@ import numpy as np
 
 from .deflation import deflated_newton, rotations
 from .errors import ModelError, NoCycleFound, OrbitNotFound, OrbitsError
-from .files import atomic_write, read_saved
+from .files import atomic_write, check_fingerprint, read_saved, result_path
 from .find import refuse_centre, solve_guess, verified_orbit
 from .guess import Guess, default_horizon
 from .jobs import run_jobs
@@ -221,9 +221,9 @@ class Census:
 
     # ------------------------------------------------------------------ files
     def save(self, path: str | os.PathLike) -> Path:
-        """``path`` + ``.json`` (the suffix is appended, never substituted), written atomically."""
-        target = Path(str(path) + ".json") if not str(path).endswith(".json") else Path(path)
-        data = {"format": FORMAT, "fingerprint": fingerprint(self.system), "params": self.params,
+        """``path`` + ``.json`` (:func:`orbits.files.result_path`: the name is kept whole), written atomically."""
+        target = result_path(path, ".json")
+        data = {"format": FORMAT, "fingerprint": self.system.fingerprint(), "params": self.params,
                 "cycles": [{"signature": c.signature.as_list(), "states": c.states.tolist(),
                             "durations": c.durations.tolist(), "residual": c.residual,
                             "arcs": [a.tolist() for a in c.arcs], "sources": list(src)}
@@ -240,11 +240,9 @@ class Census:
     @classmethod
     def load(cls, path: str | os.PathLike, system: HybridSystem) -> Census:
         """A saved census, rebuilt on ``system`` (refused, with a :class:`ModelError`, for another system)."""
-        target = Path(str(path) + ".json") if not str(path).endswith(".json") else Path(path)
+        target = result_path(path, ".json")
         data = read_saved(target, FORMAT, "census")
-        if data.get("fingerprint") != fingerprint(system):
-            raise ModelError(f"{target} holds a census of another system (names of states, parameters, modes or "
-                             f"events differ from {system.name!r}); load it with the system it was made of")
+        check_fingerprint(data, system, target, "census")
         try:
             p = system.param_values(data["params"])
             cycles = tuple(Orbit(system, Signature(c["signature"]), np.array(c["states"]), np.array(c["durations"]), p,
@@ -297,12 +295,6 @@ class CensusMeasure:
         reached = {o.equilibrium for o in c.outcomes if o.kind == "equilibrium"}
         attractors = stable + len(reached)
         return float(attractors) if attractors >= 2 else 0.0
-
-
-def fingerprint(system: HybridSystem) -> dict:
-    """The names that identify a system's structure: states, parameters, modes and events."""
-    return {"states": list(system.states.names), "params": list(system.params.names), "modes": list(system.modes),
-            "events": list(system.events)}
 
 
 def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str, float] | None = None,

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ModelError
-from .files import atomic_write, read_saved
+from .files import atomic_write, read_saved, result_path
 from .jobs import run_jobs
 
 FORMAT = "orbits.chart/1"
@@ -42,9 +42,9 @@ class Chart:
         return pd.DataFrame({self.x_name: X.ravel(), self.y_name: Y.ravel(), self.label or "value": self.values.ravel()})
 
     def save(self, path: str | os.PathLike) -> tuple[Path, Path]:
-        """``path``.json (grid and values) and ``path``.csv (long format), each written atomically."""
-        base = Path(path).with_suffix("")
-        js, csv = base.with_suffix(".json"), base.with_suffix(".csv")
+        """``path``.json (grid and values) and ``path``.csv (long format), each written atomically; the name is
+        kept whole (:func:`orbits.files.result_path`)."""
+        js, csv = result_path(path, ".json"), result_path(path, ".csv")
         data = {"format": FORMAT, "x_name": self.x_name, "y_name": self.y_name, "label": self.label,
                 "xs": self.xs.tolist(), "ys": self.ys.tolist(),
                 "values": [[None if not np.isfinite(v) else float(v) for v in row] for row in self.values]}
@@ -54,10 +54,20 @@ class Chart:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Chart:
-        js = Path(path).with_suffix(".json")
+        js = result_path(path, ".json")
         data = read_saved(js, FORMAT, "chart")
-        values = np.array([[np.nan if v is None else v for v in row] for row in data["values"]], dtype=float)
-        return cls(data["x_name"], data["y_name"], np.array(data["xs"]), np.array(data["ys"]), values, data.get("label", ""))
+        try:
+            xs, ys = np.array(data["xs"], dtype=float), np.array(data["ys"], dtype=float)
+            values = np.array([[np.nan if v is None else v for v in row] for row in data["values"]], dtype=float)
+            names = str(data["x_name"]), str(data["y_name"]), str(data.get("label", ""))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelError(f"{js} is not a complete saved chart ({type(exc).__name__}: {exc})") from None
+        if xs.ndim != 1 or ys.ndim != 1 or values.shape != (ys.size, xs.size):
+            raise ModelError(f"{js}: values of shape {values.shape} do not fit the grid of {ys.size} × {xs.size} "
+                             "points; the file is damaged")
+        if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(ys))):
+            raise ModelError(f"{js}: the grid holds non-finite parameter values; the file is damaged")
+        return cls(names[0], names[1], xs, ys, values, names[2])
 
     def plot(self, ax=None, cmap: str = "viridis", colorbar: bool = True):
         import matplotlib.pyplot as plt

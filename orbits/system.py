@@ -375,6 +375,11 @@ class HybridSystem:
             raise ModelError(f"{what} must be finite; got {x.tolist()}")
         return x
 
+    def fingerprint(self) -> dict[str, list[str]]:
+        """The names that identify the system's structure (states, parameters, modes, events), kept in saved files."""
+        return {"states": list(self.states.names), "params": list(self.params.names), "modes": list(self.modes),
+                "events": list(self.events)}
+
     def mode_at(self, x, params: Mapping[str, float] | None = None) -> str:
         """The mode whose declared region (``add_mode(..., region=...)``) holds state ``x``.
 
