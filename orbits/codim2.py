@@ -26,7 +26,6 @@ leaves the region where its orbits exist, and it stops there.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 from itertools import combinations
 
 import casadi as ca
@@ -40,6 +39,7 @@ from .errors import ModelError, OrbitNotFound
 from .functions import functions_of
 from .numeric import NumericFunction
 from .progress import progress_bar
+from .settings import with_options
 from .shooting import ShootingProblem
 
 CURVE_FORMAT = "orbits.curve/1"
@@ -84,7 +84,7 @@ def continue_event(event: BranchEvent, second_parameter: str, bounds: tuple[floa
         raise ModelError(f"continue_event traces {list(SUPPORTED)}, not {event.kind!r}")
     if event.system is None:
         raise ModelError("the event carries no system (was the branch loaded without one?)")
-    settings = replace(settings or Continuation(), **options)
+    settings = with_options(settings or Continuation(), options)
     system, point = event.system, event.point
     i1, i2 = system.params.index(event.parameter), system.params.index(second_parameter)
     if i1 == i2:

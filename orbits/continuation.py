@@ -17,13 +17,13 @@ the new signature and its states the guess; the shooting problem of the new sign
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
-from . import palc
+from . import palc, settings
 from .bifurcations import ADMISSIBILITY, KINDS, interior_maximum, is_neimark_sacker, key, multiplier_tests, parse
 from .branch import Branch, BranchEvent, BranchPoint
 from .errors import ModelError, OrbitNotFound, OrbitsError
@@ -34,6 +34,7 @@ from .guess import Guess
 from .numeric import NumericFunction
 from .orbit import Orbit
 from .progress import progress_bar
+from .settings import with_options
 from .shooting import Shooting, ShootingProblem, nodes_for, shooting_problem
 from .signature import Signature
 from .simulate import Stepper, simulate_from
@@ -73,13 +74,34 @@ class Continuation:
     progress: bool | None = None
 
     def __post_init__(self):
-        unknown = set(self.detect) - set(KINDS)
+        detect = (self.detect,) if isinstance(self.detect, str) else self.detect
+        try:
+            detect = tuple(detect)
+        except TypeError:
+            raise ModelError(f"Continuation.detect must be event kinds, e.g. ('fold', 'grazing'), got {self.detect!r}") from None
+        unknown = [k for k in detect if k not in KINDS]
         if unknown:
-            raise ModelError(f"unknown event kinds {sorted(unknown)}; known: {list(KINDS)}")
-        if not (0 < self.ds_min <= self.ds <= self.ds_max):
-            raise ModelError("Continuation needs 0 < ds_min <= ds <= ds_max")
-        if self.time_limit is not None and not self.time_limit > 0:
-            raise ModelError(f"Continuation.time_limit must be a positive number of seconds or None, got {self.time_limit}")
+            raise ModelError(f"unknown event kinds {unknown} in Continuation.detect; known: {list(KINDS)}")
+        object.__setattr__(self, "detect", detect)
+        for name in ("ds", "ds_min", "ds_max", "tol", "locate_tol", "period_limit", "amplitude_limit",
+                     "amplitude_growth"):
+            settings.positive(getattr(self, name), f"Continuation.{name}")
+        if not (self.ds_min <= self.ds <= self.ds_max):
+            raise ModelError(f"Continuation needs ds_min ≤ ds ≤ ds_max, got {self.ds_min}, {self.ds}, {self.ds_max}")
+        settings.integer(self.max_corrector, "Continuation.max_corrector", least=1)
+        settings.integer(self.max_points, "Continuation.max_points", least=2)
+        settings.integer(self.samples, "Continuation.samples", least=1)
+        settings.integer(self.max_signature_changes, "Continuation.max_signature_changes", least=0)
+        settings.flag(self.signature_changes, "Continuation.signature_changes")
+        settings.flag(self.progress, "Continuation.progress", allow_none=True)
+        settings.positive(self.time_limit, "Continuation.time_limit (seconds)", allow_none=True)
+        if self.period_limit <= 1:
+            raise ModelError(f"Continuation.period_limit is a multiple of the first period and must exceed 1, got "
+                             f"{self.period_limit}")
+
+    def replace(self, **options) -> Continuation:
+        """A copy with ``options`` changed (validated; an unknown option is named)."""
+        return settings.with_options(self, options)
 
     def out_of_time(self, started: float, points: int) -> str | None:
         """The stop reason once ``time_limit`` seconds have passed since ``started`` (perf_counter), else None."""
@@ -100,7 +122,7 @@ def continuation(orbit: Orbit, parameter: str, bounds: tuple[float, float], *, s
     ``direction``: ``"both"``, ``+1`` (increasing parameter first) or ``-1``. Keyword ``options``
     override fields of ``settings`` (for example ``max_points=200, signature_changes=True``).
     """
-    settings = replace(settings or Continuation(), **options)
+    settings = with_options(settings or Continuation(), options)
     system = orbit.system
     index = system.params.index(parameter)
     lo, hi = _bounds(bounds, orbit.p[index], parameter)
@@ -140,7 +162,7 @@ def switch_branch(event: BranchEvent, bounds: tuple[float, float], *, settings: 
         raise ModelError(f"branch switching needs a period_doubling event, not {event.kind!r}")
     if event.system is None:
         raise ModelError("the event carries no system (was the branch loaded without one?)")
-    settings = replace(settings or Continuation(), **options)
+    settings = with_options(settings or Continuation(), options)
     system, point = event.system, event.point
     index = system.params.index(event.parameter)
     lo, hi = _bounds(bounds, point.value, event.parameter)

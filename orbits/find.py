@@ -13,6 +13,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from . import settings
 from .admissibility import violations
 from .errors import AdmissibilityError, ModelError, NoCycleFound, OrbitNotFound
 from .functions import functions_of
@@ -39,6 +40,10 @@ def find_orbit(system: HybridSystem, signature: Sequence | None = None, x0=None,
     :class:`Shooting`), polish to ``solver.tol`` and verify admissibility densely.
     """
     solver = solver or Shooting()
+    if not isinstance(solver, Shooting):
+        raise ModelError(f"solver must be an orbits.Shooting, got {solver!r}")
+    if t_max is not None:
+        settings.positive(t_max, "t_max")
     p = system.param_values(params)
     guess = _guess(system, signature, x0, mode, p, states, durations, t_max)
     refuse_centre(system, guess, p)

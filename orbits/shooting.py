@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
+from . import settings
 from .errors import ModelError, OrbitNotFound
 from .flows import INTEGRATOR_RESIDUAL_FLOOR
 from .functions import functions_of
@@ -59,10 +60,20 @@ class Shooting:
     def __post_init__(self):
         if self.method not in ("ipopt", "newton"):
             raise ModelError(f"Shooting.method must be 'ipopt' or 'newton', got {self.method!r}")
-        if not (self.tol > 0 and self.time_limit > 0 and self.max_newton >= 1 and self.max_ipopt_iter >= 1):
-            raise ModelError("Shooting needs tol > 0, time_limit > 0, max_newton ≥ 1 and max_ipopt_iter ≥ 1")
-        if not isinstance(self.samples, int) or self.samples < 0:
-            raise ModelError(f"Shooting.samples must be a non-negative integer, got {self.samples!r}")
+        settings.positive(self.tol, "Shooting.tol")
+        settings.positive(self.time_limit, "Shooting.time_limit")
+        settings.integer(self.max_newton, "Shooting.max_newton", least=1)
+        settings.integer(self.max_ipopt_iter, "Shooting.max_ipopt_iter", least=1)
+        settings.integer(self.samples, "Shooting.samples", least=1)
+        if not isinstance(self.ipopt_options, Mapping):
+            raise ModelError(f"Shooting.ipopt_options must be a mapping of IPOPT option names to values, got "
+                             f"{self.ipopt_options!r}")
+        if self.ipopt_options:
+            _check_ipopt_options(self.ipopt_options)
+
+    def replace(self, **options) -> Shooting:
+        """A copy with ``options`` changed (validated; an unknown option is named)."""
+        return settings.with_options(self, options)
 
 
 @dataclass
@@ -389,6 +400,17 @@ def nodes_for(system: HybridSystem, signature: Signature, durations, p: np.ndarr
             sigma = max(0.0, float(np.max(np.linalg.eigvals(A).real))) if A.size else 0.0
         out.append(int(min(most, max(1, np.ceil(sigma * max(T, 0.0) / growth)))))
     return tuple(out)
+
+
+def _check_ipopt_options(options: Mapping) -> None:
+    """Build a one-variable IPOPT problem with ``options`` so that a bad name or value fails here, named."""
+    x = ca.SX.sym("x")
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
+    opts.update({k if str(k).startswith("ipopt.") else f"ipopt.{k}": v for k, v in options.items()})
+    try:
+        ca.nlpsol("check", "ipopt", {"x": x, "f": x**2}, opts)(x0=1.0)
+    except (RuntimeError, NotImplementedError, TypeError) as exc:
+        raise ModelError(f"Shooting.ipopt_options {dict(options)!r} are not accepted by IPOPT: {_first_line(exc)}") from None
 
 
 def _first_line(exc: Exception) -> str:

@@ -168,6 +168,10 @@ class HybridSystem:
             raise ModelError("states must be a sequence of names, e.g. states=('x', 'v'), not one string")
         if len(states) == 0:
             raise ModelError("a system needs at least one state")
+        if params is not None and not isinstance(params, Mapping):
+            raise ModelError(f"params must be a mapping {{name: default value}}, e.g. params={{'k': 1.0}}, got {params!r}")
+        if not isinstance(name, str) or not name:
+            raise ModelError(f"name must be a non-empty string, got {name!r}")
         params = dict(params or {})
         self.name = name
         self.states = SymbolSet(states, "state")
@@ -348,6 +352,8 @@ class HybridSystem:
     def param_values(self, overrides: Mapping[str, float] | None = None) -> np.ndarray:
         """The numeric parameter vector: defaults, replaced by ``overrides`` (names checked, values finite)."""
         values = dict(self.defaults)
+        if overrides is not None and not isinstance(overrides, Mapping):
+            raise ModelError(f"params must be a mapping {{name: value}} of overrides, got {overrides!r}")
         for key, value in (overrides or {}).items():
             if key not in values:
                 raise ModelError(f"unknown parameter {key!r} for system {self.name!r}; parameters: {list(values)}")

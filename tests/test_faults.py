@@ -124,7 +124,7 @@ def test_continuation_stops_at_its_time_limit(relay):
     assert time.perf_counter() - started < 30.0
     assert any("time limit of 0.05 s reached" in reason for reason in branch.stops.values()), branch.stops
     assert all(np.isfinite(p.period) for p in branch.points)
-    with pytest.raises(orbits.ModelError, match="time_limit must be a positive number"):
+    with pytest.raises(orbits.ModelError, match="time_limit .*must be a positive"):
         orbits.continuation(orbit, "d", (0.5, 2.0), time_limit=0.0)
 
 
