@@ -16,6 +16,7 @@ from .codim2 import Curve, continue_event
 from .continuation import Continuation, continuation, switch_branch
 from .errors import (
     AdmissibilityError,
+    ClusterError,
     ModelError,
     NoCycleFound,
     OrbitNotFound,
@@ -43,6 +44,7 @@ __all__ = [
     "Census",
     "CensusMeasure",
     "Chart",
+    "ClusterError",
     "Continuation",
     "Crossing",
     "Equilibrium",

@@ -51,3 +51,8 @@ class AdmissibilityError(OrbitNotFound):
     """The shooting equations were solved, but the solution is not an orbit of the system: a
     segment crosses a guard it should have stopped at, a duration is negative, a sliding
     segment leaves its sliding region, or the end event is met in the wrong direction."""
+
+
+class ClusterError(OrbitsError):
+    """A Dask scheduler could not be used: nothing answers at its address, what answers is not a Dask
+    scheduler, or it has no workers within the timeout (:data:`orbits.jobs.CONNECT_TIMEOUT`)."""

@@ -12,12 +12,17 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
+from .errors import ClusterError, ModelError
 from .progress import progress_bar
+from .settings import integer, positive
+
+CONNECT_TIMEOUT = 10.0
+"""Seconds to reach a Dask scheduler and to find a worker there; a listener that is not Dask never answers."""
 
 
 def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int | None = None, scheduler: str | None = None,
              progress: bool | None = None, desc: str = "jobs", unit: str = "job",
-             weights: Sequence[int] | None = None) -> list[Any]:
+             weights: Sequence[int] | None = None, timeout: float | None = None) -> list[Any]:
     """``[fn(job) for job in jobs]``, computed as asked.
 
     Parameters
@@ -27,21 +32,30 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int | No
     workers : 1 runs serially in this process; None (all cores) or > 1 a local process pool.
     scheduler : ``"tcp://host:port"`` of an existing Dask scheduler (``dask.distributed``); overrides ``workers``.
     progress : a bar (None: only on a terminal); ``weights`` are the bar steps of each job (default 1).
+    timeout : seconds to reach the scheduler and find a worker there (default :data:`CONNECT_TIMEOUT`).
 
     Returns
     -------
     list
         ``fn(jobs[i])`` at position i.
+
+    Raises
+    ------
+    ModelError
+        ``workers`` is not a positive integer or None; ``scheduler`` is not an address.
+    ClusterError
+        The scheduler cannot be reached, is not a Dask scheduler, or has no worker within ``timeout``.
     """
+    if workers is not None:
+        integer(workers, "workers", least=1)
     weights = list(weights) if weights is not None else [1] * len(jobs)
     results: list[Any] = [None] * len(jobs)
     bar = progress_bar(progress, sum(weights), desc, unit)
     try:
         if scheduler is not None:
-            from dask.distributed import Client
             from dask.distributed import as_completed as dask_completed
 
-            with Client(scheduler) as client:
+            with connect(scheduler, timeout) as client:
                 futures = {client.submit(fn, job, pure=False): i for i, job in enumerate(jobs)}
                 for fut in dask_completed(futures):
                     results[futures[fut]] = fut.result()
@@ -59,3 +73,43 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int | No
     finally:
         bar.close()
     return results
+
+
+def connect(address: str, timeout: float | None = None):
+    """A ``dask.distributed.Client`` on ``address`` with at least one worker, or a named error within ``timeout``.
+
+    Dask's own connect timeout does not cover a listener that accepts and never speaks (the handshake
+    waits forever), so the client is made on a daemon thread and abandoned when the deadline passes.
+    """
+    import threading
+
+    from dask.distributed import Client
+
+    limit = positive(timeout, "timeout", allow_none=True) or CONNECT_TIMEOUT
+    if not isinstance(address, str) or "://" not in address and ":" not in address:
+        raise ModelError(f"scheduler must be an address such as tcp://127.0.0.1:8786, got {address!r}")
+    box: dict[str, Any] = {}
+
+    def make():
+        try:
+            box["client"] = Client(address, timeout=limit)
+        except BaseException as exc:  # handed to the caller below
+            box["error"] = exc
+
+    thread = threading.Thread(target=make, daemon=True)
+    thread.start()
+    thread.join(limit + 2.0)
+    if "client" not in box:
+        exc = box.get("error")
+        if isinstance(exc, ValueError):
+            raise ModelError(f"scheduler address {address!r} is not valid: {exc}") from None
+        why = f"{type(exc).__name__}: {exc}" if exc is not None else "no Dask handshake (is it a Dask scheduler?)"
+        raise ClusterError(f"could not connect to the Dask scheduler at {address} within {limit:g} s ({why})")
+    client = box["client"]
+    try:
+        client.wait_for_workers(1, timeout=limit)
+    except Exception:
+        client.close()
+        raise ClusterError(f"the Dask scheduler at {address} has no workers (none joined within {limit:g} s); start "
+                           "some with dask worker ADDRESS") from None
+    return client
