@@ -8,8 +8,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import orbits  # noqa: F401  (before any benchmark loads NumPy: single-threaded BLAS, see orbits/_threads.py)
+
 sys.path.insert(0, str(Path(__file__).parent))
 
+import bench_census  # noqa: E402
 import bench_continuation  # noqa: E402
 import bench_engine  # noqa: E402
 import bench_jit  # noqa: E402
@@ -19,7 +22,8 @@ from common import print_table, save  # noqa: E402
 
 
 def main() -> None:
-    rows = bench_engine.run() + bench_continuation.run() + bench_shen_wang.run() + bench_series.run() + bench_jit.run()
+    rows = (bench_engine.run() + bench_continuation.run() + bench_shen_wang.run() + bench_series.run() + bench_jit.run()
+            + bench_census.run())
     print_table(rows)
     out = Path("out") / "benchmarks.csv"
     save(rows, out)

@@ -23,8 +23,10 @@ and neighbourhood no run met, anything beyond the horizon.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import pickle
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -348,7 +350,11 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
         except ModelError as exc:
             skipped = [str(exc)]
     batches = _batches(pairs, workers, scheduler)
-    job = partial(_survey_batch, system, rev, p, horizon, rtol, solver)
+    if workers == 1 and scheduler is None:
+        job = partial(_survey_batch, system, rev, p, horizon, rtol, solver)
+    else:  # workers unpickle the systems once per process, not once per batch (each rebuilds its Functions)
+        blob = pickle.dumps((system, rev))
+        job = partial(_survey_remote, hashlib.sha256(blob).hexdigest(), blob, p, horizon, rtol, solver)
     results = [r for batch in run_jobs(job, batches, workers=workers, scheduler=scheduler, progress=progress,
                                       desc=f"census of {system.name}", unit="start", weights=[len(b) for b in batches])
                for r in batch]
@@ -414,6 +420,20 @@ def _batches(pairs: list, workers: int | None, scheduler: str | None) -> list[li
 # ---------------------------------------------------------------------- one start (runs in a worker)
 GUESS_MATCH = 1e-5
 """A guess within this (relative) of an orbit already solved in the same batch is that orbit: not solved again."""
+
+
+_WORKER_SYSTEMS: dict[str, tuple[HybridSystem, HybridSystem | None]] = {}
+"""In a worker process: the systems of the census being run, by digest of their pickle (at most a few)."""
+
+
+def _survey_remote(digest: str, blob: bytes, p: np.ndarray, t_max: float, rtol: float, solver: Shooting,
+                   pairs: list) -> list[dict]:
+    if digest not in _WORKER_SYSTEMS:
+        if len(_WORKER_SYSTEMS) >= 4:
+            _WORKER_SYSTEMS.clear()
+        _WORKER_SYSTEMS[digest] = pickle.loads(blob)
+    system, rev = _WORKER_SYSTEMS[digest]
+    return _survey_batch(system, rev, p, t_max, rtol, solver, pairs)
 
 
 def _survey_batch(system: HybridSystem, rev: HybridSystem | None, p: np.ndarray, t_max: float, rtol: float,
