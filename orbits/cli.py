@@ -27,13 +27,20 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ModelError, OrbitNotFound, OrbitsError
+from .files import check_writable, result_path
 from .find import find_orbit
 from .orbit import Orbit
+from .settings import integer, positive
+from .system import HybridSystem
 
 MEASURES = ("period", "stable", "max_multiplier", "exists")
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; the exit status: 0 done, 1 no orbit or a failed computation, 2 bad input, 130 interrupted.
+
+    No traceback reaches the terminal unless ``--debug`` is given.
+    """
     parser = _parser()
     args = parser.parse_args(argv)
     if args.command is None:
@@ -41,6 +48,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return args.run(args)
+    except KeyboardInterrupt:
+        print("orbits: interrupted", file=sys.stderr)
+        return 130
     except ModelError as exc:
         print(f"orbits: error: {exc}", file=sys.stderr)
         return 2
@@ -50,12 +60,19 @@ def main(argv: list[str] | None = None) -> int:
     except OrbitsError as exc:
         print(f"orbits: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
+    except Exception as exc:  # a bug of orbits or of a model file: one line, the traceback on request
+        if args.debug:
+            raise
+        print(f"orbits: internal error: {type(exc).__name__}: {exc} (run with --debug to see the traceback)",
+              file=sys.stderr)
+        return 1
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="orbits", description="Periodic orbits of hybrid, piecewise-linear and "
                                      "Filippov systems, found exactly by multiple shooting.",
                                      epilog="Run 'orbits COMMAND --help' for a command's options.")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     def model_args(p):
@@ -155,6 +172,7 @@ def _continue(args) -> int:
     from .continuation import continuation
 
     system, x0, mode = _start(args)
+    _check_outputs(args)
     orbit = find_orbit(system, x0=x0, mode=mode, params=_params(args.param), t_max=args.t_max)
     direction = {"both": "both", "+": 1, "-": -1}[args.direction]
     branch = continuation(orbit, args.parameter, (args.low, args.high), direction=direction,
@@ -180,13 +198,27 @@ def _chart(args) -> int:
     from .charts import chart
 
     system, x0, mode = _start(args)
+    _check_outputs(args)
     axes = []
-    for name, lo, hi, n in (args.x, args.y):
+    for flag_name, (name, lo, hi, n) in (("--x", args.x), ("--y", args.y)):
         system.params.index(name)
         try:
-            axes.append((name, np.linspace(float(lo), float(hi), int(n))))
+            low, high = float(lo), float(hi)
         except ValueError:
-            raise ModelError(f"grid axis {name}: LOW, HIGH and N must be numbers, got {lo!r} {hi!r} {n!r}") from None
+            raise ModelError(f"{flag_name} {name}: LOW and HIGH must be numbers, got {lo!r} {hi!r}") from None
+        if not (math.isfinite(low) and math.isfinite(high)):
+            raise ModelError(f"{flag_name} {name}: LOW and HIGH must be finite, got {lo!r} {hi!r}")
+        try:
+            count = int(n)
+        except ValueError:
+            raise ModelError(f"{flag_name} {name}: N must be a whole number of grid points ≥ 1, got {n!r}") from None
+        if count < 1:
+            raise ModelError(f"{flag_name} {name}: N must be a whole number of grid points ≥ 1, got {n!r}")
+        axes.append((name, np.linspace(low, high, count)))
+    if axes[0][0] == axes[1][0]:
+        raise ModelError(f"--x and --y both vary {axes[0][0]!r}; give two different parameters")
+    if args.workers is not None:
+        integer(args.workers, "--workers", least=1)
     task = functools.partial(_measure_at, args.model, tuple(x0), mode, tuple(sorted(_params(args.param).items())),
                              axes[0][0], axes[1][0], args.measure, args.t_max)
     result = chart(task, axes[0], axes[1], workers=args.workers, scheduler=args.scheduler, label=args.measure)
@@ -208,6 +240,8 @@ def _census(args) -> int:
     from .census import Box, census
 
     system, x0, mode = _start(args)
+    _check_outputs(args)
+    integer(args.workers, "--workers", least=1)
     params = _params(args.param)
     if (args.lo is None) != (args.hi is None):
         raise ModelError("give both --lo and --hi (the corners of the box of starts), or neither")
@@ -238,9 +272,12 @@ def _census(args) -> int:
 
 def _numbers(text: str, what: str) -> list[float]:
     try:
-        return [float(v) for v in text.split(",")]
+        values = [float(v) for v in text.split(",")]
     except ValueError:
         raise ModelError(f"{what} must be comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise ModelError(f"{what} must be finite numbers, got {text!r}")
+    return values
 
 
 def _reproduce(args) -> int:
@@ -263,10 +300,22 @@ def _load_model(spec: str):
             raise ModelError(f"model file {spec!r} does not exist")
         module_spec = importlib.util.spec_from_file_location(path.stem, path)
         module = importlib.util.module_from_spec(module_spec)
-        module_spec.loader.exec_module(module)
+        try:  # a model file is Python code and runs as code, like any import
+            module_spec.loader.exec_module(module)
+        except SystemExit as exc:
+            raise ModelError(f"model file {spec} called sys.exit({exc.code!r}) while loading; a model file must "
+                             "define system, x0 and mode, not exit") from None
+        except SyntaxError as exc:
+            raise ModelError(f"model file {spec} has a syntax error at line {exc.lineno}: {exc.msg}") from None
+        except OrbitsError as exc:
+            raise ModelError(f"model file {spec}: {exc}") from None
+        except Exception as exc:
+            raise ModelError(f"model file {spec} raised {type(exc).__name__} while loading: {exc}") from None
         missing = [a for a in ("system", "x0", "mode") if not hasattr(module, a)]
         if missing:
             raise ModelError(f"{spec} must define system (a HybridSystem), x0 and mode; missing: {missing}")
+        if not isinstance(module.system, HybridSystem):
+            raise ModelError(f"{spec}: system must be an orbits.HybridSystem, got {type(module.system).__name__}")
         return module.system, module.x0, module.mode
     from orbits.models import load
     bundled = load(spec)
@@ -275,11 +324,12 @@ def _load_model(spec: str):
 
 def _start(args):
     system, x0, mode = _load_model(args.model)
-    if args.x0:
-        try:
-            x0 = [float(v) for v in args.x0.split(",")]
-        except ValueError:
-            raise ModelError(f"--x0 must be comma-separated numbers, got {args.x0!r}") from None
+    if args.x0 is not None:
+        x0 = _numbers(args.x0, "--x0")
+    if args.mode is not None:
+        system.mode(args.mode)
+    if args.t_max is not None:
+        positive(args.t_max, "--t-max")
     return system, x0, args.mode or mode
 
 
@@ -293,6 +343,14 @@ def _measure_at(spec: str, x0: tuple, mode: str, base: tuple, x_name: str, y_nam
         return 0.0 if measure in ("exists", "stable") else math.nan
     return {"period": orbit.period, "stable": float(orbit.is_stable), "exists": 1.0,
             "max_multiplier": float(np.max(np.abs(orbit.multipliers))) if orbit.multipliers.size else 0.0}[measure]
+
+
+def _check_outputs(args) -> None:
+    """Refuse unwritable --out and --plot paths before any work is done."""
+    for name in ("out", "plot"):
+        target = getattr(args, name, None)
+        if target:
+            check_writable(result_path(target, ".json") if name == "out" else target)
 
 
 def _save_plot(draw, path: str) -> None:
@@ -312,12 +370,17 @@ def _params(items: list[str]) -> dict[str, float]:
     out = {}
     for item in items:
         name, sep, value = item.partition("=")
+        name = name.strip()
         if not sep or not name:
             raise ModelError(f"parameter override {item!r} must look like name=value")
+        if name in out:
+            raise ModelError(f"parameter {name!r} is given twice (-p {name}={out[name]:g} and -p {item}); give it once")
         try:
-            out[name.strip()] = float(value)
+            out[name] = float(value)
         except ValueError:
             raise ModelError(f"parameter {name!r}: {value!r} is not a number") from None
+        if not math.isfinite(out[name]):
+            raise ModelError(f"parameter {name!r} must be finite, got {value!r}")
     return out
 
 

@@ -32,16 +32,18 @@ def result_path(path: str | os.PathLike, suffix: str) -> Path:
 
 
 def check_writable(path: str | os.PathLike) -> None:
-    """Raise :class:`ModelError` now, before any work, when ``path`` (a file to be written) cannot be written."""
+    """Raise :class:`ModelError` now, before any work, when ``path`` (a file to be written) cannot be written:
+    its folder is made if missing and a probe file is created in it and removed."""
     target = Path(path)
     if target.is_dir():
         raise ModelError(f"{target} is a folder; give a file name inside it")
-    folder = target.parent
-    probe = folder
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise ModelError(f"cannot write {target}: {probe} is not a writable folder")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".probe")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ModelError(f"cannot write {target}: {exc.strerror or exc}") from None
 
 
 def _umask() -> int:
