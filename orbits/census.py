@@ -104,18 +104,22 @@ class Box:
 @dataclass(frozen=True)
 class Equilibrium:
     """A rest point: ``state``, its ``mode``, ``is_stable`` from the mode's eigenvalues when it lies inside
-    an affine mode's region (None when that does not decide it: on a switching surface, in sliding)."""
+    an affine mode's region (None when they do not decide it: an eigenvalue on the imaginary axis, on a
+    switching surface, in sliding). ``continuum``: the mode's A is singular and the point stands for the
+    whole set of rest points A x + b = 0 in the region (a segment of equilibria), every start that reached
+    any of them counted here."""
 
     state: np.ndarray
     mode: str
     is_stable: bool | None
+    continuum: bool = False
 
 
 @dataclass(frozen=True)
 class Outcome:
     """What the census saw from one start: ``kind`` (:data:`OUTCOME_KINDS`) of the forward motion, the
     cycle or equilibrium index it reached, the forward ``message``, the ``reverse`` run's kind or why it
-    was skipped, and the Lyapunov estimate (λ, 2σ) for aperiodic motion."""
+    was skipped, the Lyapunov estimate (λ, 2σ) for aperiodic motion, and where the run ended (``end``, ``end_mode``)."""
 
     start: np.ndarray
     mode: str
@@ -125,6 +129,9 @@ class Outcome:
     message: str
     reverse: str
     lyapunov: tuple[float, float] | None = None
+    end: np.ndarray | None = None
+    """Where the forward run ended: its rest or limit point for an equilibrium, else its last state."""
+    end_mode: str | None = None
 
     @property
     def label(self) -> str:
@@ -230,11 +237,13 @@ class Census:
                             "durations": c.durations.tolist(), "residual": c.residual,
                             "arcs": [a.tolist() for a in c.arcs], "sources": list(src)}
                            for c, src in zip(self.cycles, self.sources)],
-                "equilibria": [{"state": e.state.tolist(), "mode": e.mode, "is_stable": e.is_stable}
-                               for e in self.equilibria],
+                "equilibria": [{"state": e.state.tolist(), "mode": e.mode, "is_stable": e.is_stable,
+                                "continuum": e.continuum} for e in self.equilibria],
                 "outcomes": [{"start": o.start.tolist(), "mode": o.mode, "kind": o.kind, "cycle": o.cycle,
                               "equilibrium": o.equilibrium, "message": o.message, "reverse": o.reverse,
-                              "lyapunov": list(o.lyapunov) if o.lyapunov else None} for o in self.outcomes],
+                              "lyapunov": list(o.lyapunov) if o.lyapunov else None,
+                              "end": None if o.end is None else o.end.tolist(), "end_mode": o.end_mode}
+                             for o in self.outcomes],
                 "searched": self.searched, "notes": list(self.notes)}
         atomic_write(target, json.dumps(data, default=_jsonable))
         return target
@@ -250,9 +259,11 @@ class Census:
             cycles = tuple(Orbit(system, Signature(c["signature"]), np.array(c["states"]), np.array(c["durations"]), p,
                                  c["residual"], [np.array(a) for a in c["arcs"]]) for c in data["cycles"])
             sources = tuple(tuple(c["sources"]) for c in data["cycles"])
-            equilibria = tuple(Equilibrium(np.array(e["state"]), e["mode"], e["is_stable"]) for e in data["equilibria"])
+            equilibria = tuple(Equilibrium(np.array(e["state"]), e["mode"], e["is_stable"], bool(e.get("continuum")))
+                               for e in data["equilibria"])
             outcomes = tuple(Outcome(np.array(o["start"]), o["mode"], o["kind"], o["cycle"], o["equilibrium"],
-                                     o["message"], o["reverse"], tuple(o["lyapunov"]) if o["lyapunov"] else None)
+                                     o["message"], o["reverse"], tuple(o["lyapunov"]) if o["lyapunov"] else None,
+                                     None if o.get("end") is None else np.array(o["end"]), o.get("end_mode"))
                              for o in data["outcomes"])
             return cls(system, dict(data["params"]), cycles, sources, equilibria, outcomes, dict(data["searched"]),
                        tuple(data.get("notes", ())))
@@ -444,13 +455,14 @@ def _survey_batch(system: HybridSystem, rev: HybridSystem | None, p: np.ndarray,
 
 def _survey_start(system, rev, p, t_max, rtol, solver, x0, mode, solved: list[Orbit]) -> dict:
     out = {"start": np.asarray(x0, float), "mode": mode, "orbits": [], "guesses": [], "notes": [], "lyapunov": None,
-           "final": None, "final_mode": mode, "forward_source": None}
+           "final": None, "final_mode": mode, "limit": None, "limit_mode": None, "forward_source": None}
     try:
         fwd = survey(system, x0, mode, p, t_max=t_max, rtol=rtol)
     except OrbitsError as exc:
         out.update(kind="failed", message=f"the simulation from this start stopped: {exc}", reverse="not run")
         return out
-    out.update(kind=fwd.kind, message=fwd.message, lyapunov=fwd.lyapunov, final=fwd.state, final_mode=fwd.mode)
+    out.update(kind=fwd.kind, message=fwd.message, lyapunov=fwd.lyapunov, final=fwd.state, final_mode=fwd.mode,
+               limit=fwd.limit, limit_mode=fwd.limit_mode)
     candidates = ([("forward", fwd.guess)] if fwd.guess is not None else []) + [("transient", g) for g in fwd.seeds]
     out["reverse"] = "skipped"
     if rev is not None:
@@ -480,6 +492,11 @@ def _survey_start(system, rev, p, t_max, rtol, solver, x0, mode, solved: list[Or
         except NoCycleFound as exc:
             if source == "forward" and exc.status == "centre":
                 out.update(kind="centre", message=str(exc))
+            elif source == "forward" and exc.status == "equilibrium" and "state" in exc.details:
+                x_rest = np.array(exc.details["state"])
+                out.update(kind="equilibrium", limit=x_rest, limit_mode=exc.details["mode"],
+                           message=f"the motion from this start converges to rest at x ≈ {x_rest.tolist()}: its events "
+                                   "recur only there (the shooting solution collapsed onto that equilibrium)")
             elif source == "forward":
                 out.update(kind="failed", message=f"the motion from this start settled, but {exc}")
             continue
@@ -642,27 +659,41 @@ def _through_folds(catalogue: _Catalogue, folds: tuple[str, tuple[float, float]]
 # ---------------------------------------------------------------------- equilibria and outcomes
 def _equilibria(system: HybridSystem, p: np.ndarray, results: list[dict]) -> list[Equilibrium]:
     """Rest points the starts reached (snapped to −A⁻¹b of their mode when affine), and those of affine
-    modes inside their declared regions; two within 1e-6 of the model's scale are one."""
+    modes inside their declared regions; two within 1e-6 of the model's scale are one, and rest points of
+    one affine mode with singular A (a continuum A x + b = 0) are one entry."""
     from .functions import functions_of
 
     fns = functions_of(system)
     found: list[Equilibrium] = []
     scale = model_scale(Stepper(system, p), np.zeros(system.n))
 
+    def affine(mode: str):
+        return fns.affine_parts(mode)(p) if system.mode(mode).affine else None
+
     def exact(x: np.ndarray, mode: str) -> np.ndarray:
-        if not system.mode(mode).affine:
+        parts = affine(mode)
+        if parts is None:
             return x
-        A, b = fns.affine_parts(mode)(p)
         try:
-            xs = np.linalg.solve(A, -b)
+            xs = np.linalg.solve(parts[0], -parts[1])
         except np.linalg.LinAlgError:
             return x
         return xs if np.max(np.abs(xs - x)) <= 1e-6 * max(scale, float(np.max(np.abs(x)))) else x
 
+    def on_continuum(x: np.ndarray, mode: str) -> bool:
+        parts = affine(mode)
+        if parts is None or np.linalg.matrix_rank(parts[0]) == system.n:
+            return False
+        A, b = parts
+        return float(np.max(np.abs(A @ x + b))) <= 1e-7 * max(1.0, float(np.max(np.abs(A)))) * max(scale, 1.0)
+
     def add(x: np.ndarray, mode: str) -> None:
-        if any(np.max(np.abs(e.state - x)) <= 1e-6 * max(scale, float(np.max(np.abs(x)))) for e in found):
-            return
-        found.append(Equilibrium(np.asarray(x, float), mode, _stability(system, fns, x, mode, p)))
+        continuum = on_continuum(x, mode)
+        for e in found:
+            same_point = np.max(np.abs(e.state - x)) <= 1e-6 * max(scale, float(np.max(np.abs(x))))
+            if same_point or (continuum and e.continuum and e.mode == mode):
+                return
+        found.append(Equilibrium(np.asarray(x, float), mode, _stability(system, fns, x, mode, p), continuum))
 
     for name, mode in system.modes.items():
         if mode.affine and mode.region is not None:
@@ -674,8 +705,8 @@ def _equilibria(system: HybridSystem, p: np.ndarray, results: list[dict]) -> lis
             if _inside(system, x, name, p):
                 add(x, name)
     for r in results:
-        if r["kind"] == "equilibrium" and r["final"] is not None:
-            add(exact(r["final"], r["final_mode"]), r["final_mode"])
+        if r["kind"] == "equilibrium" and r.get("limit") is not None:
+            add(exact(r["limit"], r["limit_mode"]), r["limit_mode"])
     return found
 
 
@@ -690,10 +721,15 @@ def _inside(system: HybridSystem, x: np.ndarray, mode: str, p: np.ndarray) -> bo
 
 
 def _stability(system, fns, x, mode, p) -> bool | None:
+    """From the eigenvalues of an affine mode whose region holds x strictly; None where they do not decide."""
     if not _inside(system, x, mode, p) or not system.mode(mode).affine:
         return None
     A, _ = fns.affine_parts(mode)(p)
-    return bool(np.all(np.linalg.eigvals(A).real < 0))
+    ev = np.linalg.eigvals(A)
+    tol = 1e-10 * max(1.0, float(np.max(np.abs(ev), initial=0.0)))
+    if np.any(ev.real > tol):
+        return False
+    return True if np.all(ev.real < -tol) else None
 
 
 def _outcome(r: dict, catalogue: _Catalogue, equilibria: list[Equilibrium]) -> Outcome:
@@ -703,10 +739,15 @@ def _outcome(r: dict, catalogue: _Catalogue, equilibria: list[Equilibrium]) -> O
         cycle = catalogue.index(_orbit(catalogue.system, r["orbits"][r["forward_source"]][1], catalogue.p))
     elif kind == "cycle":
         kind = "failed"
-    if kind == "equilibrium" and r["final"] is not None and equilibria:
-        d = [float(np.max(np.abs(e.state - r["final"]))) for e in equilibria]
-        equilibrium = int(np.argmin(d))
-    return Outcome(r["start"], r["mode"], kind, cycle, equilibrium, r["message"], r["reverse"], r["lyapunov"])
+    end = r["limit"] if r.get("limit") is not None else r["final"]
+    if kind == "equilibrium" and end is not None and equilibria:
+        members = [i for i, e in enumerate(equilibria) if e.continuum and e.mode == r.get("limit_mode")]
+        if members:
+            equilibrium = members[0]
+        else:
+            equilibrium = int(np.argmin([float(np.max(np.abs(e.state - end))) for e in equilibria]))
+    return Outcome(r["start"], r["mode"], kind, cycle, equilibrium, r["message"], r["reverse"], r["lyapunov"],
+                   None if end is None else np.asarray(end, float), r.get("limit_mode") or r["final_mode"])
 
 
 def _jsonable(v):

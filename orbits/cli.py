@@ -359,6 +359,7 @@ def _save_plot(draw, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    check_writable(path)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     draw(ax)
     fig.tight_layout()

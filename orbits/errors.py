@@ -28,7 +28,13 @@ class SimulationError(OrbitsError):
 
 class ZenoError(SimulationError):
     """Too many events: the motion chatters between modes (Zeno behaviour). If it is a sliding
-    motion, model it with :meth:`orbits.HybridSystem.add_sliding_mode`."""
+    motion, model it with :meth:`orbits.HybridSystem.add_sliding_mode`. ``state`` and ``mode`` are
+    where the last event left the motion (None if unknown)."""
+
+    def __init__(self, message: str, *, state=None, mode: str | None = None):
+        super().__init__(message)
+        self.state = state
+        self.mode = mode
 
 
 class OrbitNotFound(OrbitsError):

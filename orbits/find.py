@@ -138,7 +138,7 @@ def _refuse_equilibrium(system: HybridSystem, signature: Signature, states: np.n
             f"the shooting solution collapsed onto an equilibrium (x = {np.round(states[0], 10).tolist()}, |f| ≤ "
             f"{max(speeds):.1e} at every segment start): no cycle with the signature {signature} near this guess; "
             f"{CENSUS_HINT}",
-            status="equilibrium")
+            status="equilibrium", details={"state": states[0].tolist(), "mode": signature[0].mode})
 
 
 COLLAPSE_RATIO = 1e-4

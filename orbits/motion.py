@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import NoCycleFound
+from .errors import NoCycleFound, ZenoError
 from .functions import functions_of
 from .guess import Guess, default_horizon
 from .signature import Signature
@@ -42,6 +42,9 @@ from .system import HybridSystem
 ESCAPE = 1e6
 """A motion is called unbounded when ‖x‖∞ passes this multiple of the model's scale; far above any transient
 overshoot of the bundled and test models (the largest measured, the relay loops from a start at rest, is ×30)."""
+EXTENT_FLOOR = 1e-8
+"""A candidate cycle whose motion spans less than this fraction of its distance from the origin is a contraction
+onto a point (or rest), not a cycle: the recurrence is measured against the motion's own extent."""
 SEED_WINDOW = 512
 """Crossings at the start of a run searched for near-recurrences (seeds); an unstable cycle is passed near early."""
 SEED_TOL = 0.3
@@ -69,6 +72,9 @@ class Motion:
     events: int
     lyapunov: tuple[float, float] | None = None
     seeds: tuple[Guess, ...] = ()
+    limit: np.ndarray | None = None
+    """For kind ``"equilibrium"``: the rest point reached, or the point the events contract onto."""
+    limit_mode: str | None = None
 
 
 def settle(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float | None = None,
@@ -116,11 +122,18 @@ def survey(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float |
     t, escaped = 0.0, False
     peaks: list[tuple[float, float]] = []  # (end time, ‖x‖∞ over the chunk): the size of the motion, not of its events
     while t < t_max and len(watch.crossings) <= max_events:
-        sim = simulate_from(stepper, x, mode, min(chunk, t_max - t), max_events=max_events, t0=t)
+        try:
+            sim = simulate_from(stepper, x, mode, min(chunk, t_max - t), max_events=max_events, t0=t)
+        except ZenoError as exc:
+            if exc.state is None or not _at_rest(stepper, exc.state, exc.mode, scale):
+                raise
+            return Motion("equilibrium", f"the motion from this start comes to rest at x = {_short(exc.state)} on a "
+                          f"switching surface (mode {exc.mode!r}; its events chatter there with |f| ≈ 0)", None, exc.state,
+                          exc.mode, t, len(watch.crossings), limit=exc.state, limit_mode=exc.mode)
         chunk *= 1.5
         t, x, mode, escaped = sim.final_time, sim.final_state, sim.final_mode, sim.escaped
         peaks.append((t, float(np.max(np.abs(sim.x)))))
-        period = watch.extend(sim.crossings)
+        period = watch.extend(sim)
         if not sim.crossings and _at_rest(stepper, x, mode, scale):
             break
         if period:
@@ -130,8 +143,9 @@ def survey(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float |
         if escaped:
             break
     peak = max((m for end, m in peaks if end > t / 2), default=float(np.max(np.abs(x))))
-    kind, message, lyap = _diagnose(stepper, watch.crossings, x, mode, t, scale, escaped, peak)
-    return Motion(kind, message, None, x, mode, t, len(watch.crossings), lyap, watch.seeds() if seeds else ())
+    kind, message, lyap, limit = _diagnose(stepper, watch.crossings, x, mode, t, scale, escaped, peak)
+    return Motion(kind, message, None, x, mode, t, len(watch.crossings), lyap, watch.seeds() if seeds else (),
+                  limit[0] if limit else None, limit[1] if limit else None)
 
 
 def model_scale(stepper: Stepper, x0: np.ndarray) -> float:
@@ -165,10 +179,19 @@ class _Returns:
         self.rtol = rtol
         self.crossings: list[Crossing] = []
         self.by_label: dict[tuple[str, str, str], list[int]] = defaultdict(list)
+        self.lows: list[np.ndarray] = []   # per crossing: the componentwise min and max of the motion since the
+        self.highs: list[np.ndarray] = []  # previous crossing, so that a window's extent is the motion's own size
 
-    def extend(self, new: list[Crossing]) -> int | None:
-        """Add crossings; the period P of a first return at the newest crossing, or None."""
-        for c in new:
+    def extend(self, sim) -> int | None:
+        """Add the crossings of a :class:`~orbits.simulate.Simulation` chunk; the period P of a first return at
+        the newest crossing, or None."""
+        t, X = sim.t, sim.x
+        for c in sim.crossings:
+            start = self.crossings[-1].t if self.crossings else t[0]
+            lo, hi = np.searchsorted(t, start, "left"), np.searchsorted(t, c.t, "right")
+            part = np.vstack([X[lo:hi], c.state[None, :], c.state_after[None, :]])
+            self.lows.append(part.min(axis=0))
+            self.highs.append(part.max(axis=0))
             self.by_label[_label(c)].append(len(self.crossings))
             self.crossings.append(c)
         if not self.crossings:
@@ -194,8 +217,11 @@ class _Returns:
             return False
         A = np.array([u.state_after for u in a])
         B = np.array([v.state_after for v in b])
-        size = max(float(np.max(np.abs(A))), float(np.max(np.abs(B))), np.finfo(float).tiny)
-        return bool(np.max(np.abs(A - B)) <= self.rtol * size)
+        extent = float(np.max(np.max(self.highs[i - P + 1:i + 1], axis=0) - np.min(self.lows[i - P + 1:i + 1], axis=0)))
+        size = max(float(np.max(np.abs(A))), float(np.max(np.abs(B))))
+        if extent <= EXTENT_FLOOR * size or extent == 0.0:  # contracting onto a point, or at rest: no cycle
+            return False
+        return bool(np.max(np.abs(A - B)) <= self.rtol * extent)
 
     def seeds(self, most: int = 3) -> tuple[Guess, ...]:
         """Guesses from the closest near-recurrences among the first :data:`SEED_WINDOW` crossings, one per lag."""
@@ -233,26 +259,27 @@ def _guess_from(crossings: list[Crossing], P: int) -> Guess:
 
 # ---------------------------------------------------------------------- diagnosis
 def _diagnose(stepper: Stepper, crossings: list[Crossing], x: np.ndarray, mode: str, t: float, scale: float,
-              escaped: bool, peak: float) -> tuple[str, str, tuple[float, float] | None]:
-    """(kind, message, Lyapunov estimate) of a run that reached no cycle; ``peak`` is ‖x‖∞ over its later part."""
+              escaped: bool, peak: float) -> tuple[str, str, tuple[float, float] | None, tuple | None]:
+    """(kind, message, Lyapunov estimate, (limit point, its mode)) of a run that reached no cycle; ``peak`` is ‖x‖∞
+    over its later part."""
     here = f"in mode {mode!r} at x = {_short(x)}"
     if escaped:
         return ("unbounded", f"the motion from this start is unbounded: ‖x‖∞ passed {ESCAPE:.0e} × the model's scale "
-                f"({scale:.3g}) at t = {t:.6g}, {here}", None)
+                f"({scale:.3g}) at t = {t:.6g}, {here}", None, None)
     speed = float(np.linalg.norm(stepper.fns.rhs(mode)(x, stepper.p)[0]))
     last = crossings[-1].t if crossings else 0.0
     if _at_rest(stepper, x, mode, scale):
         return ("equilibrium", f"the motion from this start comes to rest {here} (|f| = {speed:.1e} at t = {t:.6g}; "
-                f"no event after t = {last:.6g})", None)
+                f"no event after t = {last:.6g})", None, (x, mode))
     recent = [c for c in crossings if c.t > t / 2]
     if len(recent) < 2:
         omega = _linear_centre(stepper, mode)
         if omega is not None:
             return ("centre", f"the motion from this start circles in mode {mode!r} without events: its eigenvalues "
                     f"±{omega:.6g}i lie on the imaginary axis, a linear centre — a continuum of cycles of period "
-                    f"{2 * np.pi / omega:.6g}, none isolated", None)
+                    f"{2 * np.pi / omega:.6g}, none isolated", None, None)
         return ("undecided", f"by t = {t:.6g} the motion from this start stays {here} without events, neither at rest "
-                f"(|f| = {speed:.3g}) nor past {ESCAPE:.0e} × the model's scale; raise t_max to decide", None)
+                f"(|f| = {speed:.3g}) nor past {ESCAPE:.0e} × the model's scale; raise t_max to decide", None, None)
     states = np.array([c.state_after for c in recent])
     half = len(states) // 2
     spread_early = float(np.max(np.ptp(states[:half], axis=0))) if half else 0.0
@@ -262,11 +289,11 @@ def _diagnose(stepper: Stepper, crossings: list[Crossing], x: np.ndarray, mode: 
         limit = _short(states[-1])
         return ("equilibrium", f"the motion from this start converges towards x ≈ {limit}: the states at its events "
                 f"contract (spread {spread_early:.3g} → {spread_late:.3g} over the second half of t ≤ {t:.6g}), through "
-                "ever smaller cycles or a Zeno accumulation", None)
+                "ever smaller cycles or a Zeno accumulation", None, (recent[-1].state_after, recent[-1].to))
     if spread_early > 0 and spread_late > 2 * spread_early:
         return ("undecided", f"by t = {t:.6g} the motion from this start is still growing (spread of its event states "
                 f"{spread_early:.3g} → {spread_late:.3g}, ‖x‖∞ up to {peak:.3g}) but stays below {ESCAPE:.0e} × the model's "
-                "scale; raise t_max to see whether it is unbounded", None)
+                "scale; raise t_max to see whether it is unbounded", None, None)
     lam, band = event_lyapunov(stepper, recent)
     if lam - band > 0:
         verdict = "chaotic: a positive exponent beyond its 2σ band"
@@ -278,7 +305,7 @@ def _diagnose(stepper: Stepper, crossings: list[Crossing], x: np.ndarray, mode: 
             f"{t:.6g}]: {peak:.4g}) "
             f"and does not repeat within t = "
             f"{t:.6g} ({len(crossings)} events, none recurring to rtol); the largest Lyapunov exponent of its event map "
-            f"is {lam:.4g} ± {band:.2g} per time unit over {len(recent)} events: {verdict}", (lam, band))
+            f"is {lam:.4g} ± {band:.2g} per time unit over {len(recent)} events: {verdict}", (lam, band), None)
 
 
 def event_lyapunov(stepper: Stepper, crossings: list[Crossing], blocks: int = 8) -> tuple[float, float]:

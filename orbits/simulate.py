@@ -409,14 +409,13 @@ def _check_zeno(crossings: list[Crossing], recent: deque, max_events: int) -> No
     if len(crossings) > max_events:
         raise ZenoError(
             f"more than {max_events} events by t = {crossings[-1].t:.6g} (last: {pattern}); if the motion really "
-            "switches this often raise max_events, if it chatters on a surface model the sliding with add_sliding_mode"
-        )
+            "switches this often raise max_events, if it chatters on a surface model the sliding with add_sliding_mode",
+            state=crossings[-1].state_after, mode=crossings[-1].to)
     if len(recent) == recent.maxlen and recent[-1] - recent[0] <= 1e-9 * (1.0 + abs(recent[-1])):
         raise ZenoError(
             f"Zeno behaviour: {recent.maxlen} events within {recent[-1] - recent[0]:.2e} time units at t = "
             f"{recent[-1]:.12g} ({pattern}); the motion chatters on a switching surface. Model the sliding motion "
-            "with HybridSystem.add_sliding_mode, or add hysteresis"
-        )
+            "with HybridSystem.add_sliding_mode, or add hysteresis", state=crossings[-1].state_after, mode=crossings[-1].to)
 
 
 def _rate(A: np.ndarray) -> float:
