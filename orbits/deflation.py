@@ -63,6 +63,8 @@ def deflated_newton(problem: ShootingProblem, z0: np.ndarray, p: np.ndarray, kno
         if not np.all(np.isfinite(F)):
             break
         r = float(np.max(np.abs(F))) if F.size else 0.0
+        if r <= tol and _near_known(z, known):  # a known root to rounding: deflation exists to avoid it
+            break
         if r < best.residual:
             best = DeflatedResult(z.copy(), r, it, r <= tol)
         if r <= tol or it == max_iter:
@@ -84,6 +86,11 @@ def deflated_newton(problem: ShootingProblem, z0: np.ndarray, p: np.ndarray, kno
             break
         z = z + step
     return best
+
+
+def _near_known(z: np.ndarray, known: list[np.ndarray], rtol: float = 1e-8) -> bool:
+    size = max(1.0, float(np.max(np.abs(z))))
+    return any(float(np.max(np.abs(z - zi))) <= rtol * size for zi in known)
 
 
 def rotations(problem: ShootingProblem, states: np.ndarray, durations: np.ndarray, p: np.ndarray) -> list[np.ndarray]:
