@@ -40,8 +40,8 @@ def ruderman(a: float = 1.5, b: float = 0.66, c: float = 0.08, gamma: float = 1.
     x1, x2, x3 = sys.states
     p = sys.params
     linear = -p.c * x1 - p.b * x2 - p.a * x3
-    sys.add_mode("plus", [x2, x3, linear - p.gamma])
-    sys.add_mode("minus", [x2, x3, linear + p.gamma])
+    sys.add_mode("plus", [x2, x3, linear - p.gamma], region=x3)  # regions (>= 0) for orbits.census and mode_at
+    sys.add_mode("minus", [x2, x3, linear + p.gamma], region=-x3)
     sys.add_sliding_mode("stick", x3, below="minus", above="plus")
     return sys
 

@@ -45,8 +45,8 @@ def ruderman4(a3: float = 2.5, a2: float = 2.16, a1: float = 0.74, a0: float = 0
     x1, x2, x3, x4 = sys.states
     p = sys.params
     linear = -p.a0 * x1 - p.a1 * x2 - p.a2 * x3 - p.a3 * x4
-    sys.add_mode("plus", [x2, x3, x4, linear - p.gamma])
-    sys.add_mode("minus", [x2, x3, x4, linear + p.gamma])
+    sys.add_mode("plus", [x2, x3, x4, linear - p.gamma], region=x4)  # regions (>= 0) for orbits.census and mode_at
+    sys.add_mode("minus", [x2, x3, x4, linear + p.gamma], region=-x4)
     sys.add_sliding_mode("stick", x4, below="minus", above="plus")
     return sys
 

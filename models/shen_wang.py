@@ -19,6 +19,11 @@ Events: ``hi_down``/``hi_up`` (e crosses +η), ``lo_down``/``lo_up`` (e crosses 
 ``break_back`` (|Q| reaches β + δ at rest). Coming to rest is conditional: the output sticks if
 friction can hold it, and reverses otherwise.
 
+Mode regions (for :func:`orbits.census` with an :class:`orbits.Box`, and ``mode_at``): the zone by e,
+the motion by ċ = α − ė (``slip`` ė ≤ α, ``back`` ė ≥ α) and ``rest`` on ė = α with |Q| ≤ β + δ. Rest is
+a set of measure zero in a box of states, where slip and back meet: give starts at rest as
+(x0, mode) pairs (:func:`at_rest`).
+
 Normalisation. Writing W̃ = W + T_d α, every equation involves K_v and T_d only through K_v + T_d
 (the integrator state is shifted by the constant T_d α). While the output never moves backward,
 V = W̃ − β and the scaling (e, V, α, η) → (e, V, α, η)/δ remove β and δ: the motion depends on δ
@@ -48,9 +53,16 @@ def shen_wang(alpha: float = 0.2, eta: float = 0.1, Ti: float = 2.5, Td: float =
         "back": -(Q + p.beta),
         "rest": 0,
     }
+    # where each mode applies (expressions >= 0), for orbits.census and HybridSystem.mode_at: the zone by e, the
+    # motion by the output's velocity ċ = α − ė; at rest ė = α exactly (a set of measure zero, where slip and back
+    # meet) and friction holds the output, |Q| ≤ β + δ
+    zone_region = {"charge": [e - p.eta], "dead": [p.eta - e, e + p.eta], "discharge": [-e - p.eta]}
+    motion_region = {"slip": [p.alpha - de], "back": [de - p.alpha],
+                     "rest": [de - p.alpha, p.alpha - de, p.beta + p.delta - Q, p.beta + p.delta + Q]}
     for motion in MOTIONS:
         for zone in ZONES:
-            sys.add_mode(f"{motion}_{zone}", [de, acceleration[motion], integrator[zone]])
+            sys.add_mode(f"{motion}_{zone}", [de, acceleration[motion], integrator[zone]],
+                         region=motion_region[motion] + zone_region[zone])
     sys.add_event("hi_down", e - p.eta, -1)
     sys.add_event("hi_up", e - p.eta, +1)
     sys.add_event("lo_down", e + p.eta, -1)

@@ -9,8 +9,10 @@ c̈/δ), which the tests show is exact while the output never moves backward.
 Sections: (1) the hunting cycle at several ramp rates; (2) Fig. 7, c̈(t_f)/δ against η/δ by
 continuation in η; (3) the critical dead-zone curve η_cr/δ(α/δ), a codim-2 grazing curve, for
 several T_i and K; (4) existence of the cycle against its reach from rest with zero error;
-(5) an independent check of the cycle by the simulator's return map; (6) the paper's own method,
-Volterra equations summed as resolvent series, against the exact flow (``shen_wang_series.py``).
+(4b) where the servo is bistable: a census of starts (``orbits.census``) at (α, η) points below and
+above the η_cr curve, with the basin fractions of the hunting cycle and of the steady-following
+equilibria; (5) an independent check of the cycle by the simulator's return map; (6) the paper's own
+method, Volterra equations summed as resolvent series, against the exact flow (``shen_wang_series.py``).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 from shen_wang_series import claims_series, section_series  # noqa: E402
-from study_tools import finish, study_main  # noqa: E402
+from study_tools import finish, label_axes, study_main  # noqa: E402
 
 import orbits  # noqa: E402
 from orbits import palc  # noqa: E402
@@ -290,6 +292,159 @@ def section_reach(out: Path, cc: CriticalCurve, n_alpha: int, n_eta: int, n_basi
             f"from η_cr by up to {gap:.3g} (basin_edge.csv).", ""]
 
 
+CENSUS_BOX = ((-0.6, -0.5, -0.2), (0.6, 0.3, 1.8))
+"""(lo, hi) of the census box in (e, ė, W): it holds every hunting cycle of sections 1–4 (at α/δ = 0.01 W runs
+down to −0.05 during the long rest) and reaches into backward motion (ė > α)."""
+ISSUE_POINT = (0.1, 0.01)
+"""α/δ, η/δ where a start at rest with zero error comes to rest although the hunting cycle exists (η_cr ≈ 0.031)."""
+
+
+def census_starts(params: dict, n_box: int, n_rest: int) -> list[tuple[list[float], str]]:
+    """The census starts as (x0, mode) pairs: ``n_box`` Sobol points of :data:`CENSUS_BOX` (the mode from the
+    model's regions), ``n_rest`` at rest (ė = α; e ∈ [−0.6, 0.6] and the torque Q ∈ [−β−δ, β+δ], Sobol), and last
+    the paper's start, at rest with zero error (e = W = 0). At rest ė = α exactly, a set of measure zero in a box."""
+    p = SYSTEM.param_dict(params)
+    box = orbits.Box(*CENSUS_BOX, n_box)
+    starts = [(x.tolist(), SYSTEM.mode_at(x, params)) for x in box.points()]
+    limit = p["beta"] + p["delta"]
+    for e0, Q in orbits.Box((-0.6, -limit), (0.6, limit), n_rest, seed=1).points():
+        starts.append(at_rest(SYSTEM, float(e0), float(Q - p["Td"] * p["alpha"] - e0), params))
+    return starts + [at_rest(SYSTEM, 0.0, 0.0, params)]
+
+
+def on_following_segment(state: np.ndarray, p: dict, tol: float = 1e-6) -> bool:
+    """Whether ``state`` is a steady-following equilibrium: ė = 0, |e| ≤ η and e + W = K_v α + β (slip at ċ = α)."""
+    e, de, W = state
+    return bool(abs(de) <= tol and abs(e) <= p["eta"] + tol and abs(e + W - p["Kv"] * p["alpha"] - p["beta"]) <= tol)
+
+
+def census_point(alpha: float, eta: float, eta_cr: float, n_box: int, n_rest: int) -> tuple[dict, orbits.Census]:
+    """One census and its row: which cycles, and where the box starts, the rest starts and the paper's start go."""
+    params = {"alpha": alpha, "eta": eta}
+    p = SYSTEM.param_dict(params)
+    starts = census_starts(params, n_box, n_rest)
+    census = orbits.census(SYSTEM, starts, params=params, progress=False)
+    hunting_cycles = [i for i, c in enumerate(census.cycles) if not any(m.startswith("back") for m in c.signature.modes)]
+
+    def fate(o: orbits.Outcome) -> str:
+        if o.kind == "cycle":
+            return "hunting" if o.cycle in hunting_cycles else "other cycle"
+        if o.kind == "equilibrium":
+            near = census.equilibria[o.equilibrium].state if o.equilibrium is not None else None
+            return "following" if near is not None and on_following_segment(near, p) else "other rest"
+        return o.kind
+
+    fates = [fate(o) for o in census.outcomes]
+    box, rest, paper = fates[:n_box], fates[n_box:-1], fates[-1]
+    hunt = census.cycles[hunting_cycles[0]] if hunting_cycles else None
+    row = {"alpha/delta": alpha, "eta/delta": eta, "eta_cr/delta": eta_cr, "eta/eta_cr": eta / eta_cr,
+           "starts": len(starts), "cycles": len(census.cycles), "stable_cycles": len(census.attracting),
+           "unstable_cycles": len(census.cycles) - len(census.attracting),
+           "hunting_period": hunt.period if hunt else np.nan,
+           "hunting_mu": float(np.max(np.abs(hunt.multipliers))) if hunt else np.nan,
+           "hunting_sources": ", ".join(census.sources[hunting_cycles[0]]) if hunt else "",
+           "box_hunting": box.count("hunting") / n_box, "box_following": box.count("following") / n_box,
+           "rest_hunting": rest.count("hunting") / n_rest, "rest_following": rest.count("following") / n_rest,
+           "hunting": fates.count("hunting") / len(fates), "following": fates.count("following") / len(fates),
+           "other": ", ".join(f"{k} {fates.count(k)}" for k in dict.fromkeys(fates) if k not in ("hunting", "following")),
+           "from_rest_zero_error": paper, "bistable": "hunting" in fates and "following" in fates,
+           "t_max": census.searched["t_max"], "summary": census.summary()}
+    return row, census
+
+
+def section_census(out: Path, cc: CriticalCurve, alphas, fractions, n_box: int, n_rest: int) -> list[str]:
+    """Census at η = fraction × η_cr(α) for each α (and at :data:`ISSUE_POINT`): basin fractions beside η_cr."""
+    eta_cr = eta_critical_at(cc, np.array(list(alphas) + [ISSUE_POINT[0]]))
+    points = [(a, f * ec, ec) for a, ec in zip(alphas, eta_cr[:-1]) for f in fractions]
+    points.append((*ISSUE_POINT, eta_cr[-1]))
+    rows, censuses = [], {}
+    for a, h, ec in points:
+        row, census = census_point(a, h, ec, n_box, n_rest)
+        rows.append(row)
+        censuses[(a, h)] = census
+    df = pd.DataFrame(rows)
+    df.to_csv(out / "census_points.csv", index=False)
+    issue = censuses[ISSUE_POINT]
+    issue.save(out / "census_issue_point")
+    census_figure(out, cc, df, issue)
+    lo, hi = CENSUS_BOX
+    lines = ["## 4b. Where the servo is bistable: a census beside η_cr", "",
+             f"At each (α, η) `orbits.census` runs {n_box} Sobol starts in the box e ∈ [{lo[0]}, {hi[0]}], ė ∈ [{lo[1]}, "
+             f"{hi[1]}], W ∈ [{lo[2]}, {hi[2]}] (mode from the model's regions), {n_rest} starts at rest (ė = α, "
+             "|Q| ≤ β + δ, where the output sticks: a set of measure zero that a box misses) and the paper's start at "
+             "rest with zero error; each forward and in reverse time, with transient near-recurrences and deflation. "
+             "'Following' is the segment of equilibria ė = 0, e + W = K_v α + β, |e| ≤ η: the output moves with the ramp "
+             "and the error sits in the dead zone (a continuum, so the census lists the end point of each start).", "",
+             "| α/δ | η/δ | η/η_cr | cycles found | hunting period | \\|μ\\| | box: hunting / following | at rest: "
+             "hunting / following | other | from rest, e = 0 | bistable |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        found = f"{r['stable_cycles']} stable, {r['unstable_cycles']} unstable"
+        period = "—" if not np.isfinite(r["hunting_period"]) else f"{r['hunting_period']:.8g}"
+        mu = "—" if not np.isfinite(r["hunting_mu"]) else f"{r['hunting_mu']:.3g}"
+        lines.append(f"| {r['alpha/delta']:g} | {r['eta/delta']:.4g} | {r['eta/eta_cr']:.2f} | {found} | {period} | {mu} | "
+                     f"{r['box_hunting']:.0%} / {r['box_following']:.0%} | {r['rest_hunting']:.0%} / "
+                     f"{r['rest_following']:.0%} | {r['other'] or '—'} | {r['from_rest_zero_error']} | "
+                     f"{'yes' if r['bistable'] else 'no'} |")
+    below, above = df[df["eta/eta_cr"] < 1], df[df["eta/eta_cr"] > 1]
+    ir = df.iloc[-1]
+    lines += ["", f"Below η_cr the hunting cycle was found at {int((below['stable_cycles'] > 0).sum())} of {len(below)} "
+              f"points and the servo is bistable at {int(below['bistable'].sum())} of them: the same servo hunts or follows "
+              "the ramp depending on where it starts, with the fractions above. Above η_cr no census found a cycle "
+              f"({int((above['cycles'] == 0).sum())} of {len(above)} points): every start came to the following segment. "
+              f"At α/δ = {ISSUE_POINT[0]:g}, η/δ = {ISSUE_POINT[1]:g} (η_cr = {ir['eta_cr/delta']:.4f}) {ir['hunting']:.0%} "
+              f"of the starts hunt and {ir['following']:.0%} follow; the paper's start (rest, zero error) "
+              f"{'follows' if ir['from_rest_zero_error'] == 'following' else 'goes to: ' + ir['from_rest_zero_error']}, "
+              "which is what `find_orbit` from that start reports (census_bistability.png; census_points.csv; the census "
+              "at this point in census_issue_point.json).", "",
+              f"What was searched, in the census's own words (at that point): {ir['summary']}", "",
+              "Reverse time cannot pass through a rest phase (coming to rest sets ė = α and forgets the velocity, a reset "
+              "without an inverse), so the reversed system has no transitions out of rest and its runs either run off "
+              "(unbounded) or end at a stop they cannot pass: repelling cycles through rest, such as a cycle on the basin "
+              "boundary, are searched only through transient near-recurrences and deflation, and none was found. "
+              "Non-existence above η_cr is not the census's to claim: it is the grazing (section 3) that ends the forward "
+              "hunting branch.", ""]
+    return lines
+
+
+def census_figure(out: Path, cc: CriticalCurve, df: pd.DataFrame, issue: orbits.Census) -> None:
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.8))
+    f = cc.curve.frame.sort_values("alpha")
+    ax.plot(f["alpha"], f["eta"], "k-", lw=1.2, label="η_cr: the hunting cycle ceases (grazing)")
+    shapes = {(True, True): "o", (True, False): "^", (False, True): "s", (False, False): "x"}
+    names = {"o": "bistable: hunting and following", "^": "hunting only", "s": "following only", "x": "neither"}
+    shown = set()
+    for _, r in df.iterrows():
+        m = shapes[(r["hunting"] > 0, r["following"] > 0)]
+        sc = ax.scatter(r["alpha/delta"], r["eta/delta"], c=[r["hunting"]], cmap="viridis", vmin=0, vmax=1, marker=m,
+                        s=70, edgecolors="k", label=names[m] if m not in shown else None)
+        shown.add(m)
+        ax.annotate(f"{r['hunting']:.0%}", (r["alpha/delta"], r["eta/delta"]), textcoords="offset points", xytext=(6, 4),
+                    fontsize=7)
+    fig.colorbar(sc, ax=ax, label="fraction of the starts that hunt")
+    ax.set_xlim(0, 0.12)
+    ax.set_ylim(0, 1.05 * max(float(df["eta/delta"].max()), float(f["eta"].max())))
+    label_axes(ax, "ramp rate α/δ", "dead-zone η/δ", "census at each point: the share of starts that hunt", legend=True)
+    p = issue.params
+    labels = {"hunting": ("tab:orange", "starts → hunting cycle"), "following": ("tab:blue", "starts → following")}
+    fates = ["hunting" if o.kind == "cycle" else "following" if o.kind == "equilibrium" and o.equilibrium is not None
+             and on_following_segment(issue.equilibria[o.equilibrium].state, p) else "other" for o in issue.outcomes]
+    for key, (colour, text) in labels.items():
+        for at_rest_, marker in ((False, "o"), (True, "^")):
+            pts = np.array([o.start for o, k in zip(issue.outcomes, fates) if k == key and o.mode.startswith("rest") == at_rest_])
+            if len(pts):
+                bx.scatter(pts[:, 0], pts[:, 2], s=12, color=colour, marker=marker, alpha=0.7,
+                           label=f"{text} ({len(pts)}{' at rest' if at_rest_ else ' in the box'})")
+    for i, c in enumerate(issue.cycles):
+        _, X = c.sample(800)
+        bx.plot(X[:, 0], X[:, 2], "-" if c.is_stable else "--", color="k", lw=1.5,
+                label=f"cycle {i}: {'stable' if c.is_stable else 'unstable'}, T = {c.period:.5g}")
+    e = np.linspace(-p["eta"], p["eta"], 2)
+    bx.plot(e, p["Kv"] * p["alpha"] + p["beta"] - e, color="tab:blue", lw=4, label="following segment (equilibria)")
+    finish(fig, out / "census_bistability.png", bx, "error e/δ", "integrator W/δ",
+           f"α/δ = {p['alpha']:g}, η/δ = {p['eta']:g}: starts (projected on e, W) by what they reach", legend=True,
+           fontsize=9)
+
+
 def section_return_map(out: Path, points) -> list[str]:
     lines = ["## 5. Independent check by the simulator's return map", "",
              "| α/δ | η/δ | e₀ (orbit) | e₀ (return map, Brent) | difference | μ (orbit) | dP/de₀ (finite differences) |",
@@ -341,6 +496,8 @@ def sections(out: Path, quick: bool) -> list[str]:
     lines += crit_lines
     if curves:
         lines += section_reach(out, curves[0], *((4, 4, 2) if quick else (24, 21, 10)))
+        lines += section_census(out, curves[0], *(([0.05], [0.5, 1.3], 24, 8) if quick else
+                                                  ([0.01, 0.03, 0.05, 0.07, 0.09], [0.25, 0.6, 0.9, 1.2], 64, 24)))
     lines += section_return_map(out, [(0.05, 0.1), (0.03, 0.2), (0.07, 0.05)] if quick else
                                 [(0.05, 0.1), (0.03, 0.2), (0.07, 0.05), (0.02, 0.3), (0.04, 0.15)])
     return lines + section_series(out, quick) + section_normalisation(out)
@@ -377,10 +534,35 @@ def claims(out: Path) -> list[tuple[str, str, str]]:
          f"a start at rest with zero error misses the existing cycle at {missed} of {len(reach)} grid points; the "
          f"bisection on whether that simulation hunts departs from η_cr by up to {gap:.3g} δ",
          "qualified: iterating from one start finds the edge of a basin, not the existence boundary"),
+        census_claim(out),
         ("Everything is given in units of δ (α/δ, η/δ, c̈/δ).",
          "exact to rounding while the output moves forward only; wrong once the output reverses (β enters)",
          "qualified (see 'Normalisation, checked')"),
     ] + claims_series(out)
+
+
+def census_claim(out: Path) -> tuple[str, str, str]:
+    """The claim row of section 4b: hunting below η_cr, by census."""
+    df = pd.read_csv(out / "census_points.csv")
+    below, above = df[df["eta/eta_cr"] < 1], df[df["eta/eta_cr"] > 1]
+    issue = df[(df["alpha/delta"] == ISSUE_POINT[0]) & (df["eta/delta"] == ISSUE_POINT[1])].iloc[0]
+    horizon = (f"{df['t_max'].min():.4g}" if np.isclose(df["t_max"].min(), df["t_max"].max())
+               else f"{df['t_max'].min():.4g}–{df['t_max'].max():.4g}")
+    computed = (f"census at {len(df)} (α, η) points, {int(df['starts'].iloc[0])} starts each (a box in (e, ė, W), starts at "
+                f"rest, the paper's start), forward and reverse, horizon t = {horizon}: below η_cr the hunting cycle was "
+                f"found at {int((below['stable_cycles'] > 0).sum())} of {len(below)} points, with {below['hunting'].min():.0%}–"
+                f"{below['hunting'].max():.0%} of the starts hunting and the rest following the ramp (bistable at "
+                f"{int(below['bistable'].sum())}); above η_cr {int((above['cycles'] == 0).sum())} of {len(above)} found no "
+                f"cycle; at α/δ = {ISSUE_POINT[0]:g}, η/δ = {ISSUE_POINT[1]:g} (η_cr = {issue['eta_cr/delta']:.4f}) "
+                f"{issue['hunting']:.0%} of the starts hunt, while the start at rest with zero error goes to: "
+                f"{issue['from_rest_zero_error']}")
+    held = (bool((below["stable_cycles"] > 0).all() and below["bistable"].all() and (above["cycles"] == 0).all())
+            and issue["from_rest_zero_error"] == "following" and issue["hunting"] > 0)
+    return ("The design rule the critical dead-zone implies: with η < η_cr the servo hunts, with η > η_cr it does not.",
+            computed,
+            "qualified: below η_cr the servo is bistable — the hunting cycle and the steady following of the ramp both "
+            "attract, and which one a start reaches depends on the start; above η_cr no cycle was found (non-existence "
+            "there rests on the grazing, not on the census)" if held else "see census_points.csv")
 
 
 def main(argv: list[str] | None = None) -> Path:

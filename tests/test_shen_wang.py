@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import orbits
@@ -94,3 +95,78 @@ def test_critical_dead_zone_against_the_return_map():
     eta_ref = graze.value + roots[np.argmin(np.abs(roots))].real
     assert eta_ref == pytest.approx(graze.value, abs=1e-8)
 
+
+
+def servo_reference(z0, motion, P, t_end=300.0):
+    """The servo by solve_ivp, written for this test from the equations (15)–(24) alone: ``motion`` +1 slip (ċ > 0),
+    −1 back (ċ < 0), 0 rest (ė = α while |Q| < β + δ); the dead zone sits in Ẇ, which is continuous in e. Returns the
+    breakaway times, the final state and motion."""
+    a, eta, Ti, Td, Kv, beta, delta = (P[k] for k in ("alpha", "eta", "Ti", "Td", "Kv", "beta", "delta"))
+
+    def Q(z):
+        return Td * z[1] + z[0] + z[2] - Kv * (a - z[1])
+
+    def rhs(t, z, m):
+        e = z[0]
+        dz = e - eta if e > eta else e + eta if e < -eta else 0.0
+        acc = -(Q(z) - beta) if m > 0 else -(Q(z) + beta) if m < 0 else 0.0
+        return [z[1] if m else a, acc, dz / Ti]
+
+    def stop(t, z, m):  # the output's velocity ċ = α − ė reaches 0
+        return z[1] - a
+
+    def brk(t, z, m):
+        return Q(z) - beta - delta
+
+    def brk_back(t, z, m):
+        return -Q(z) - beta - delta
+    stop.terminal = brk.terminal = brk_back.terminal = True
+    brk.direction = brk_back.direction = 1
+    t, z, m, breaks = 0.0, np.array(z0, float), motion, []
+    while t < t_end:
+        if m == 0:
+            z[1] = a
+        stop.direction = 1 if m > 0 else -1
+        sol = solve_ivp(rhs, (t, t_end), z, method="DOP853", rtol=1e-12, atol=1e-13, args=(m,),
+                        events=[brk, brk_back] if m == 0 else [stop])
+        if sol.status != 1:
+            return breaks, sol.y[:, -1], m
+        hit = next(i for i, te in enumerate(sol.t_events) if te.size)
+        t, z = sol.t_events[hit][0], sol.y_events[hit][0].copy()
+        if m == 0:
+            breaks.append(t)
+            m = 1 if hit == 0 else -1
+        elif m > 0:
+            m = 0 if Q(z) + beta + delta >= 0 else -1
+        else:
+            m = 0 if beta + delta - Q(z) >= 0 else 1
+    return breaks, z, m
+
+
+def test_census_finds_the_servo_bistable_where_a_start_at_rest_does_not_hunt():
+    """Issue 14: at α/δ = 0.1, η/δ = 0.01 (below η_cr ≈ 0.031) a start at rest with zero error follows the ramp, yet
+    the hunting cycle exists. A census over box starts and starts at rest finds the cycle and the following segment
+    (ė = 0, e + W = K_v α + β, |e| ≤ η); each start's fate, the cycle's period and each equilibrium reached are checked
+    against the solve_ivp reference above."""
+    s = shen_wang()
+    P = s.param_dict({"alpha": 0.1, "eta": 0.01})
+    box = orbits.Box((-0.6, -0.5, -0.2), (0.6, 0.3, 1.8), 10)
+    starts = [(x.tolist(), s.mode_at(x, P)) for x in box.points()]
+    starts += [at_rest(s, 0.0, 0.0, P), at_rest(s, 0.3, 1.0, P), at_rest(s, -0.4, 1.2, P)]
+    census = orbits.census(s, starts, params=P, progress=False)
+    assert len(census.cycles) == 1 and census.cycles[0].is_stable
+    fates = []
+    for (x0, mode), o in zip(starts, census.outcomes):
+        breaks, final, motion = servo_reference(x0, {"slip": 1, "back": -1, "rest": 0}[mode.split("_")[0]], P)
+        if o.kind == "cycle":
+            assert len(breaks) > 10  # the reference hunts too, with the census's period
+            assert breaks[-1] - breaks[-2] == pytest.approx(census.cycles[0].period, abs=1e-7)
+        else:
+            assert o.kind == "equilibrium" and motion == 1 and len(breaks) <= 1  # the reference follows the ramp
+            assert abs(final[1]) < 1e-8 and abs(final[0]) <= P["eta"] + 1e-9
+            assert final[0] + final[2] == pytest.approx(P["Kv"] * P["alpha"] + P["beta"], abs=1e-9)
+            np.testing.assert_allclose(o.end, final, atol=1e-6)  # where this start came to rest
+            assert census.equilibria[o.equilibrium].continuum  # one entry for the whole following segment
+        fates.append(o.kind)
+    assert "cycle" in fates and "equilibrium" in fates  # bistable
+    assert fates[len(box.points())] == "equilibrium"  # the paper's start: at rest, zero error
