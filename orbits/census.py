@@ -41,7 +41,7 @@ from .files import atomic_write, check_fingerprint, read_saved, result_path
 from .find import refuse_centre, solve_guess, verified_orbit
 from .guess import Guess, default_horizon
 from .jobs import run_jobs
-from .motion import Motion, model_scale, survey
+from .motion import Motion, at_rest, model_scale, survey
 from .orbit import Orbit
 from .reversal import forward_guess
 from .shooting import Shooting, nodes_for, shooting_problem
@@ -538,6 +538,7 @@ class _Catalogue:
 
     def __init__(self, system: HybridSystem, p: np.ndarray):
         self.system, self.p = system, p
+        self.scale = model_scale(Stepper(system, p), np.zeros(system.n))
         self.orbits: list[Orbit] = []
         self.sources: list[list[str]] = []
 
@@ -704,9 +705,12 @@ def _equilibria(system: HybridSystem, p: np.ndarray, results: list[dict]) -> lis
                 continue
             if _inside(system, x, name, p):
                 add(x, name)
-    for r in results:
+    stepper = Stepper(system, p)
+    for r in results:  # a limit the events still contract towards is listed only once the field vanishes there
         if r["kind"] == "equilibrium" and r.get("limit") is not None:
-            add(exact(r["limit"], r["limit_mode"]), r["limit_mode"])
+            x = exact(r["limit"], r["limit_mode"])
+            if at_rest(stepper, x, r["limit_mode"], scale, tol=1e-6):
+                add(x, r["limit_mode"])
     return found
 
 
@@ -742,10 +746,11 @@ def _outcome(r: dict, catalogue: _Catalogue, equilibria: list[Equilibrium]) -> O
     end = r["limit"] if r.get("limit") is not None else r["final"]
     if kind == "equilibrium" and end is not None and equilibria:
         members = [i for i, e in enumerate(equilibria) if e.continuum and e.mode == r.get("limit_mode")]
+        distances = [float(np.max(np.abs(e.state - end))) for e in equilibria]
         if members:
             equilibrium = members[0]
-        else:
-            equilibrium = int(np.argmin([float(np.max(np.abs(e.state - end))) for e in equilibria]))
+        elif min(distances) <= 1e-6 * max(catalogue.scale, float(np.max(np.abs(end)))):
+            equilibrium = int(np.argmin(distances))
     return Outcome(r["start"], r["mode"], kind, cycle, equilibrium, r["message"], r["reverse"], r["lyapunov"],
                    None if end is None else np.asarray(end, float), r.get("limit_mode") or r["final_mode"])
 

@@ -121,11 +121,12 @@ def survey(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float |
     watch = _Returns(rtol)
     t, escaped = 0.0, False
     peaks: list[tuple[float, float]] = []  # (end time, ‖x‖∞ over the chunk): the size of the motion, not of its events
+    standing = _Standing(scale)
     while t < t_max and len(watch.crossings) <= max_events:
         try:
-            sim = simulate_from(stepper, x, mode, min(chunk, t_max - t), max_events=max_events, t0=t)
+            sim = simulate_from(stepper, x, mode, min(chunk, t_max - t), max_events=max_events, t0=t, until=standing)
         except ZenoError as exc:
-            if exc.state is None or not _at_rest(stepper, exc.state, exc.mode, scale):
+            if exc.state is None or not at_rest(stepper, exc.state, exc.mode, scale):
                 raise
             return Motion("equilibrium", f"the motion from this start comes to rest at x = {_short(exc.state)} on a "
                           f"switching surface (mode {exc.mode!r}; its events chatter there with |f| ≈ 0)", None, exc.state,
@@ -134,7 +135,12 @@ def survey(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float |
         t, x, mode, escaped = sim.final_time, sim.final_state, sim.final_mode, sim.escaped
         peaks.append((t, float(np.max(np.abs(sim.x)))))
         period = watch.extend(sim)
-        if not sim.crossings and _at_rest(stepper, x, mode, scale):
+        if standing.still:
+            return Motion("equilibrium", f"the motion from this start comes to rest at x = {_short(x)}: its last "
+                          f"{STILL_EVENTS} events (at t ≈ {t:.6g}, in modes {sorted({c.mode for c in sim.crossings[-8:]})}) "
+                          "chatter on a switching surface without moving", None, x, mode, t, len(watch.crossings),
+                          limit=x, limit_mode=mode)
+        if not sim.crossings and at_rest(stepper, x, mode, scale):
             break
         if period:
             guess = _guess_from(watch.crossings, period)
@@ -169,6 +175,29 @@ def model_scale(stepper: Stepper, x0: np.ndarray) -> float:
                 sizes.append(abs(float(hk)) / norm)
     finite = [s for s in sizes if np.isfinite(s)]
     return max(max(finite, default=0.0), np.finfo(float).tiny ** 0.5)
+
+
+STILL_EVENTS = 64
+"""Events whose states all agree to 1e-9 of the model's scale: the motion stands still, chattering at rest."""
+
+
+class _Standing:
+    """``until`` callback of the simulation: True once the last :data:`STILL_EVENTS` events leave the state
+    where it was (to 1e-9 of the scale), so a run does not chatter at a rest point until its event budget."""
+
+    def __init__(self, scale: float):
+        self.scale = scale
+        self.states: list[np.ndarray] = []
+        self.still = False
+
+    def __call__(self, c: Crossing) -> bool:
+        self.states.append(c.state_after)
+        if len(self.states) < STILL_EVENTS or len(self.states) % 16:
+            return False
+        R = np.array(self.states[-STILL_EVENTS:])
+        del self.states[:-STILL_EVENTS]
+        self.still = bool(np.max(np.ptp(R, axis=0)) <= 1e-9 * max(self.scale, float(np.max(np.abs(R)))))
+        return self.still
 
 
 # ---------------------------------------------------------------------- first returns
@@ -268,7 +297,7 @@ def _diagnose(stepper: Stepper, crossings: list[Crossing], x: np.ndarray, mode: 
                 f"({scale:.3g}) at t = {t:.6g}, {here}", None, None)
     speed = float(np.linalg.norm(stepper.fns.rhs(mode)(x, stepper.p)[0]))
     last = crossings[-1].t if crossings else 0.0
-    if _at_rest(stepper, x, mode, scale):
+    if at_rest(stepper, x, mode, scale):
         return ("equilibrium", f"the motion from this start comes to rest {here} (|f| = {speed:.1e} at t = {t:.6g}; "
                 f"no event after t = {last:.6g})", None, (x, mode))
     recent = [c for c in crossings if c.t > t / 2]
@@ -345,10 +374,10 @@ def event_lyapunov(stepper: Stepper, crossings: list[Crossing], blocks: int = 8)
     return lam, band
 
 
-def _at_rest(stepper: Stepper, x: np.ndarray, mode: str, scale: float) -> bool:
-    """|f(x)| ≤ 1e-8 ρ max(|x|, scale): the field vanishes to rounding on the model's own scales."""
+def at_rest(stepper: Stepper, x: np.ndarray, mode: str, scale: float, tol: float = 1e-8) -> bool:
+    """|f(x)| ≤ tol ρ max(|x|, scale): the field vanishes (to rounding, by default) on the model's own scales."""
     speed = float(np.linalg.norm(stepper.fns.rhs(mode)(x, stepper.p)[0]))
-    return speed <= 1e-8 * stepper.rate * max(float(np.linalg.norm(x)), scale)
+    return speed <= tol * stepper.rate * max(float(np.linalg.norm(x)), scale)
 
 
 def _linear_centre(stepper: Stepper, mode: str) -> float | None:

@@ -8,9 +8,11 @@ Sections: (1) the paper's four parameter sets: phase portraits in (x2, x1) with 
 S0 and time series of x2 (Figs. 4–8); (2) the closed-form slipping solutions of Appendix B against
 the exact flow, with the misprints found; (3) the stick–slip return map from one entry into S0 to the
 next, its fixed points and contraction, and the number of stick–slip cycles; (4) the request for a
-stick–slip cycle answered by ``find_orbit``, and the reason none exists; (5) charts that classify the
-convergence over (b, c) and over root placements, with the GAS boundary ab = c; (6) the fourth-order
-plant the paper leaves for the future (``ruderman_fourth.py``).
+stick–slip cycle answered by ``find_orbit``, and the reason none exists; (4b) a census of periodic
+orbits (``orbits.census``) over a box of starts per parameter set, which finds none, and what it
+searched; (5) charts that classify the convergence over (b, c) and over root placements, with the GAS
+boundary ab = c; (6) the fourth-order plant the paper leaves for the future (``ruderman_fourth.py``),
+whose stick–slip cycle its census finds.
 """
 
 from __future__ import annotations
@@ -316,6 +318,62 @@ def section_nonexistence(out: Path) -> list[str]:
                     "which find_orbit refuses.", ""]
 
 
+# ------------------------------------------------------------------ 4b. census
+def census_starts(k: int, n_box: int, n_stick: int) -> tuple[list[tuple[list[float], str]], orbits.Box]:
+    """``n_box`` Sobol starts in a box about the origin (each side 1.5 × the larger of the set's initial conditions
+    and its scale γ/c, γ/b, γ/a; mode from the model's regions) and ``n_stick`` at rest in S0 (x3 = 0,
+    |b x2 + c x1| < γ: the stiction mode, a set of measure zero a box misses), as (x0, mode) pairs."""
+    P = PARAMETER_SETS[k]
+    ic = np.abs(np.array(INITIAL_CONDITIONS[k], dtype=float)).max(axis=0)
+    half = 1.5 * np.maximum([P["gamma"] / P["c"], P["gamma"] / P["b"], P["gamma"] / P["a"]], ic)
+    box = orbits.Box(-half, half, n_box)
+    starts = [(x.tolist(), SYSTEM.mode_at(x, P)) for x in box.points()]
+    for x2, level in orbits.Box((-half[1], -0.98), (half[1], 0.98), n_stick, seed=1).points():
+        starts.append(([float((level * P["gamma"] - P["b"] * x2) / P["c"]), float(x2), 0.0], "stick"))
+    return starts, box
+
+
+def section_census(out: Path, n_box: int, n_stick: int) -> list[str]:
+    lines = ["## 4b. A census of periodic orbits: what was searched, and what it cannot show", "",
+             f"Per parameter set `orbits.census` runs {n_box} Sobol starts in a box of (x1, x2, x3) (mode from the model's "
+             f"regions x3 ≥ 0, x3 ≤ 0) and {n_stick} starts at rest in S0 (x3 = 0, |b x2 + c x1| < γ, the stiction mode), "
+             "each simulated forward to the census's horizon with the first-return test, the transient's "
+             "near-recurrences solved by Newton as shooting guesses, and deflation on any signature found. In reverse "
+             "time the stiction mode is left out (a Filippov sliding mode repels backwards, where solutions are not "
+             "unique): the box starts run backwards in the slip modes alone, the starts in S0 not at all.", "",
+             "| set | box (half-sides x1, x2, x3) | starts | horizon t | cycles found | what the starts did | reverse "
+             "runs | equilibria listed |", "|---|---|---|---|---|---|---|---|"]
+    rows = []
+    for k, P in PARAMETER_SETS.items():
+        starts, box = census_starts(k, n_box, n_stick)
+        census = orbits.census(SYSTEM, starts, params=P, progress=False)
+        fates = [o.kind for o in census.outcomes]
+        went = "; ".join(f"{fates.count(f)} {f}" for f in dict.fromkeys(fates))
+        back = [o.reverse if not o.reverse.startswith("skipped") else "not run (stiction)" for o in census.outcomes]
+        back = "; ".join(f"{back.count(b)} {b}" for b in dict.fromkeys(back))
+        half = ", ".join(f"{v:.4g}" for v in box.hi)
+        rows.append({"set": k, "box_half_sides": half, "starts": len(starts), "n_box": n_box, "n_stick": n_stick,
+                     "t_max": census.searched["t_max"], "cycles": len(census.cycles), "went": went,
+                     "equilibria_listed": len(census.equilibria), "reverse_runs": back,
+                     "reverse": "; ".join(census.searched["reverse_skipped"]),
+                     "summary": census.summary()})
+        lines.append(f"| {k} | {half} | {len(starts)} | {census.searched['t_max']:.6g} | {len(census.cycles)} | {went} | "
+                     f"{back} | {len(census.equilibria)} |")
+    pd.DataFrame(rows).to_csv(out / "census.csv", index=False)
+    total = sum(r["starts"] for r in rows)
+    none = sum(r["cycles"] == 0 for r in rows)
+    return lines + ["", f"{none} of {len(rows)} censuses found no cycle ({total} starts in all). Set 1's census, in its own "
+                    f"words: {rows[0]['summary']}", "",
+                    "What this does and does not show. It shows what these starts did up to the horizon: they went to rest "
+                    "at (±γ/c, 0, 0), exponentially or through the geometric stick–slip sequences of section 3 (the "
+                    "'undecided' runs sit in ever longer stick phases, whose duration grows like 1/|x2|). It cannot show "
+                    "that no cycle exists: a cycle whose basin misses every start, a saddle cycle no run passed near, or "
+                    "one slower than the horizon would not be seen. Non-existence is the theorem's: the system is GAS for "
+                    "ab > c, and the stick–slip return map is linear, P(x2) = ρ x2 with |ρ| < 1 (section 3), so its only "
+                    "fixed point is x2 = 0. The equilibria listed are rest points the runs reached; a run still in its "
+                    "contracting stick–slip sequence at the horizon counts as going to rest, with no point listed.", ""]
+
+
 # ------------------------------------------------------------------ 5. charts
 def classify(params, x0=(0.0, 0.5, 0.0)) -> tuple[int, str]:
     """0 exponential without sticking, 1 finitely many stick–slip cycles, 2 an infinite sequence, −1 not GAS."""
@@ -382,7 +440,8 @@ def section_charts(out: Path, n: int) -> list[str]:
 
 def sections(out: Path, quick: bool) -> list[str]:
     return (section_portraits(out) + section_appendix_b(out) + section_return_map(out) + section_nonexistence(out)
-            + section_charts(out, 8 if quick else 40) + section_fourth_order(out, quick))
+            + section_census(out, *((16, 8) if quick else (64, 32))) + section_charts(out, 8 if quick else 40)
+            + section_fourth_order(out, quick))
 
 
 def claims(out: Path) -> list[tuple[str, str, str]]:
@@ -410,6 +469,7 @@ def claims(out: Path) -> list[tuple[str, str, str]]:
          "(equilibrium collapse, IPOPT failure or an unreachable guard, each stated)",
          "confirmed, by the return map rather than harmonic balance" if found == 0 and (ratio["rho"].abs() < 1).all()
          else "NOT confirmed: see the tables"),
+        census_claim(out),
         ("Set 1 (three real roots): every initial condition of Table 1 experiences one stick–slip cycle, then "
          "converges exponentially.",
          f"{len(set1) - len(no_stick)} of {len(set1)} initial conditions stick once; {', '.join(no_stick)} never stick "
@@ -441,6 +501,23 @@ def claims(out: Path) -> list[tuple[str, str, str]]:
          "confirmed" if abs(abs(pair) - 0.8125) < 5e-5 and abs(-pair.real / abs(pair) - 0.2338) < 5e-5
          else "slightly off (a rounding of the roots)"),
     ] + claims_fourth_order(out)
+
+
+def census_claim(out: Path) -> tuple[str, str, str]:
+    """The claim row of section 4b, read back from census.csv."""
+    df = pd.read_csv(out / "census.csv")
+    ratio = pd.read_csv(out / "return_map.csv").dropna().assign(rho=lambda f: f["P(x2)"] / f["x2"])
+    computed = ("census per parameter set, " + "; ".join(
+        f"set {r.set}: {r.starts} starts ({r.n_box} in the box ±({r.box_half_sides}), {r.n_stick} at rest in S0), horizon "
+        f"t = {r.t_max:.4g}, {r.cycles} cycles, the starts: {r.went}" for r in df.itertuples())
+        + f"; in reverse time left out: {df['reverse'].iloc[0]}")
+    none = bool((df["cycles"] == 0).all())
+    proof = bool((ratio["rho"].abs() < 1).all())
+    return ("No limit cycle exists for any of the four parameter sets (the GAS theorem).", computed,
+            "consistent: no census found a cycle. A census cannot prove that none exists (cycles whose basins miss the "
+            "starts, saddle cycles, motions beyond the horizon); the proof is the theorem, made concrete by the linear "
+            "stick–slip return map P(x2) = ρ x2, |ρ| < 1 (section 3)" if none and proof
+            else "NOT consistent: see census.csv and return_map.csv")
 
 
 def main(argv: list[str] | None = None) -> Path:

@@ -21,8 +21,9 @@ mode whose equilibrium is q = σ (γ/a0, 0, 0, 0) (σ = +1 from ``minus``, −1 
   same traverse ends at a state fixed by x2 alone (eq. 26), ξ_exit = (−b x2/c, x2, 0), linear in the
   entry: that is the step of the paper's argument that does not carry over.
 
-The section measures both branches with ``orbits.simulate``, follows trajectories into the attractor
-and asks ``find_orbit`` for cycles with one and with two stick phases per period.
+The section measures both branches with ``orbits.simulate``, follows trajectories into the attractor,
+asks ``find_orbit`` for cycles with one and with two stick phases per period, and runs a census of
+periodic orbits (``orbits.census``) over a box of starts and starts in S0 for each parameter set.
 """
 
 from __future__ import annotations
@@ -311,6 +312,61 @@ def figure(out: Path, series: dict, cycles: dict) -> None:
            title="the last simulated period; dots: find_orbit's stick-phase starts", legend=True, fontsize=9)
 
 
+def census_starts(P: dict, n_box: int, n_stick: int) -> tuple[list[tuple[list[float], str]], orbits.Box]:
+    """``n_box`` Sobol starts in the box |x1| ≤ 2γ/a0, |x2| ≤ 2γ/a1, |x3|, |x4| ≤ 1 (mode from the regions x4 ≥ 0,
+    x4 ≤ 0) and ``n_stick`` at rest in S0 (x4 = 0, |s| < γ; x2 and x3 Sobol in the same box), as (x0, mode) pairs."""
+    g = P["gamma"]
+    box = orbits.Box((-2 * g / P["a0"], -2 * g / P["a1"], -1.0, -1.0), (2 * g / P["a0"], 2 * g / P["a1"], 1.0, 1.0), n_box)
+    starts = [(x.tolist(), SYSTEM.mode_at(x, P)) for x in box.points()]
+    for x2, x3, level in orbits.Box((box.lo[1], -1.0, -0.98), (box.hi[1], 1.0, 0.98), n_stick, seed=1).points():
+        x1 = (level * g - P["a2"] * x3 - P["a1"] * x2) / P["a0"]
+        starts.append(([float(x1), float(x2), float(x3), 0.0], "stick"))
+    return starts, box
+
+
+def section_census(out: Path, quick: bool, cycles: dict) -> list[str]:
+    n_box, n_stick = (16, 8) if quick else (64, 32)
+    lines = ["### 6.4 The census: the cycle found from a box of starts", "",
+             f"Per parameter set `orbits.census` runs {n_box} Sobol starts in the box |x1| ≤ 2γ/a0, |x2| ≤ 2γ/a1, |x3| ≤ 1, "
+             f"|x4| ≤ 1 and {n_stick} starts at rest in S0 (x4 = 0, |s| < γ), forward (with transient near-recurrences "
+             "and deflation) and, from the box, backwards in the slip modes (the stiction mode repels in reverse time "
+             "and is left out).", "",
+             "| set | starts | horizon t | cycles found | period | find_orbit's (6.2) | \\|Δ state\\| (rotated) | max \\|μ\\| | "
+             "stable | found by | share of starts on it | the other starts |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = []
+    for name, P in PARAMETER_SETS_4.items():
+        starts, _ = census_starts(P, n_box, n_stick)
+        census = orbits.census(SYSTEM, starts, params=P, progress=False)
+        reference = cycles.get(name)
+        row = {"set": name, "starts": len(starts), "n_box": n_box, "n_stick": n_stick, "t_max": census.searched["t_max"],
+               "cycles": len(census.cycles), "stable_cycles": len(census.attracting), "period": np.nan,
+               "find_orbit_period": reference.period if reference else np.nan, "state_difference": np.nan,
+               "mu_max": np.nan, "stable": None, "sources": "", "basin": 0.0}
+        kinds = [o.label for o in census.outcomes]
+        row["others"] = "; ".join(f"{kinds.count(k)} {k}" for k in dict.fromkeys(kinds) if not k.startswith("cycle")) or "—"
+        if census.cycles:
+            c = census.cycles[0]
+            row.update(period=c.period, mu_max=float(np.max(np.abs(c.multipliers))), stable=c.is_stable,
+                       sources=", ".join(census.sources[0]), basin=census.basin_fractions.get("cycle 0", 0.0))
+            k = c.signature.offset(reference.signature) if reference else None
+            if k is not None:
+                row["state_difference"] = float(np.max(np.abs(c.rotated(k).states - reference.states)))
+        rows.append(row)
+        lines.append(f"| {name} | {len(starts)} | {row['t_max']:.6g} | {row['cycles']} | {row['period']:.10g} | "
+                     f"{row['find_orbit_period']:.10g} | {row['state_difference']:.1e} | {row['mu_max']:.4g} | "
+                     f"{row['stable']} | {row['sources']} | {row['basin']:.0%} | {row['others']} |")
+    df = pd.DataFrame(rows).assign(period_difference=lambda f: (f["period"] - f["find_orbit_period"]).abs())
+    df.to_csv(out / "fourth_census.csv", index=False)
+    same = int(((df["cycles"] == 1) & (df["state_difference"] < 1e-8)).sum())
+    everyone = int((df["basin"] == 1.0).sum())
+    return lines + ["", f"{same} of {len(df)} censuses find exactly one cycle, the symmetric two-phase cycle of 6.2 (the "
+                    f"same orbit after rotation, to rounding); in {everyone} of them every start reaches it, from the box "
+                    "and from rest in S0 alike: small motions do not die out. What a census cannot show holds here too: "
+                    "another cycle whose basin misses all these starts, or a saddle cycle no run passed near, is not "
+                    "excluded.", ""]
+
+
 def section_fourth_order(out: Path, quick: bool) -> list[str]:
     """Section 6: the fourth-order plant (Markdown lines); writes fourth_*.csv and fig_fourth_order.png."""
     for name, P in PARAMETER_SETS_4.items():
@@ -331,7 +387,7 @@ def section_fourth_order(out: Path, quick: bool) -> list[str]:
     lines += found
     found, cycles = section_find_orbit(out)
     lines += found
-    return lines + section_sequences(out, quick, cycles)
+    return lines + section_sequences(out, quick, cycles) + section_census(out, quick, cycles)
 
 
 def claims_fourth_order(out: Path) -> list[tuple[str, str, str]]:
@@ -351,6 +407,7 @@ def claims_fourth_order(out: Path) -> list[tuple[str, str, str]]:
     rest = cone.groupby("set")["outcome"].apply(lambda o: float((o == "rest").mean()))
     n_sets = answers["set"].nunique()
     near = seq[seq["x0"].str.startswith("near rest")]
+    census = pd.read_csv(out / "fourth_census.csv")
     grown = near.sort_values("entry").groupby("set")["x3"].last().abs()
     return [
         ("Order higher than three (the paper's suggested extension): does a stick–slip limit cycle appear?",
@@ -381,4 +438,14 @@ def claims_fourth_order(out: Path) -> list[tuple[str, str, str]]:
          "reach them without sticking again"
          if all(abs(v - 0.5) < 0.05 for v in exponents.values()) and (grown > 1e3 * NEAR_REST_X3).all()
          else "see fourth_return_map.csv and fourth_sequences.csv"),
+        ("Does the stick–slip cycle of the fourth-order plant appear in a census of periodic orbits (many starts, "
+         "forward and backward, no signature given)?",
+         "census per set: " + "; ".join(
+             f"{r.set}: {r.starts} starts ({r.n_box} in a box, {r.n_stick} at rest in S0), horizon t = {r.t_max:.4g}, "
+             f"{r.cycles} cycle{'s' if r.cycles != 1 else ''} (period {r.period:.10g}, find_orbit's {r.find_orbit_period:.10g}, "
+             f"states within {r.state_difference:.0e} after rotation), {r.basin:.0%} of the starts on it"
+             for r in census.itertuples()),
+         "yes: each census finds the one cycle of 6.2 and no other, and every start reaches it"
+         if ((census["cycles"] == 1) & (census["state_difference"] < 1e-8) & (census["basin"] == 1.0)).all()
+         else "not for every set: see fourth_census.csv"),
     ]

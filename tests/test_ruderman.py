@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 import orbits
 from orbits.functions import functions_of
@@ -84,3 +85,60 @@ def test_find_orbit_answers_that_no_stick_slip_cycle_exists(k):
             orbits.find_orbit(SYSTEM, sig, x0=start, params=P)
         assert isinstance(info.value, (orbits.OrbitNotFound, orbits.SignatureError))
 
+
+
+def relay_reference(x, P, t_end=4000.0, stick_phases=200):
+    """y''' + a y'' + b y' + c y = −γ sign(y'') by hand: slips by solve_ivp until x3 = 0; there, inside S0
+    (|b x2 + c x1| < γ), the stick phase in closed form (x2 fixed, x1 linear, until b x2 + c x1 = ±γ), else the relay
+    switches. Returns the final state (at rest near ±γ/c or at t_end)."""
+    a, b, c, g = P["a"], P["b"], P["c"], P["gamma"]
+    x, t = np.array(x, float), 0.0
+    sign = np.sign(x[2]) if x[2] != 0 else None
+    lift = 0.0  # after a stick phase x3 leaves 0 tangentially (x3' = 0, x3'' = −c x2): no event in the first instant
+    for _ in range(stick_phases):
+        if sign is None:  # on x3 = 0: stick inside S0, else the relay side the field points into
+            s = b * x[1] + c * x[0]
+            if abs(s) >= g:
+                sign = -np.sign(s)
+                continue
+            if abs(x[1]) < 1e-12:
+                return x
+            level = g if x[1] * c > 0 else -g
+            x = np.array([(level - b * x[1]) / c, x[1], 0.0])
+            t += (x[0] - (s - b * x[1]) / c) / x[1]
+            sign, lift = (-1.0 if level > 0 else 1.0), 1e-4  # s = +γ: into x3 < 0
+            continue
+
+        def rhs(_, z, sg=sign):
+            return [z[1], z[2], -c * z[0] - b * z[1] - a * z[2] - sg * g]
+
+        def back(_, z):
+            return z[2]
+        back.terminal, back.direction = True, -sign
+        if lift:
+            x = solve_ivp(rhs, (0, lift), x, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+            t, lift = t + lift, 0.0
+        sol = solve_ivp(rhs, (0, max(t_end - t, 1e-9)), x, method="DOP853", rtol=1e-12, atol=1e-14, events=back)
+        if sol.status != 1:
+            return sol.y[:, -1]
+        t, x, sign = t + sol.t_events[0][0], sol.y_events[0][0].copy(), None
+        x[2] = 0.0
+    return x
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_a_census_over_a_box_finds_no_cycle_and_says_what_it_searched(k):
+    P = PARAMETER_SETS[k]
+    starts, box = study.census_starts(k, 6, 3)
+    census = orbits.census(SYSTEM, starts, params=P, progress=False)
+    assert census.cycles == ()
+    summary = census.summary()
+    assert f"{len(starts)} given starts" in summary and "no isolated periodic orbit" in summary
+    assert "does not exclude" in summary and "sliding mode 'stick'" in summary
+    if k in (1, 3):  # stick–slip ends after a few phases: the reference reaches rest where the census says
+        for (x0, _), o in zip(starts, census.outcomes):
+            final = relay_reference(x0, P)
+            rest = np.array([np.sign(final[0]) * P["gamma"] / P["c"], 0.0, 0.0])
+            np.testing.assert_allclose(final, rest, atol=1e-6 * P["gamma"] / P["c"])
+            if o.kind == "equilibrium":
+                np.testing.assert_allclose(census.equilibria[o.equilibrium].state, rest, atol=1e-6 * P["gamma"] / P["c"])

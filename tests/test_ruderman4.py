@@ -136,3 +136,53 @@ def test_find_orbit_refuses_one_stick_phase_and_finds_the_symmetric_two_phase_cy
     x, t = independent_period(o.states[0], P, 2)
     assert t == pytest.approx(o.period, rel=1e-12)
     np.testing.assert_allclose(x, o.states[0], rtol=0, atol=1e-11)
+
+
+def entries_by_hand(x, P, count):
+    """The states at the first ``count`` entries into stiction from any start, by the closed-form stick phase and
+    solve_ivp slips (after a stick phase x4 leaves 0 tangentially, so the slip is begun without events for 1e-4)."""
+    x, seen = np.array(x, float), []
+    sign = np.sign(x[3]) if x[3] != 0 else None
+
+    def lifted(z, sg):
+        def rhs(t, y):
+            return [y[1], y[2], y[3], -P["a0"] * y[0] - P["a1"] * y[1] - P["a2"] * y[2] - P["a3"] * y[3] - sg * P["gamma"]]
+        return solve_ivp(rhs, (0, 1e-4), z, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+
+    lift = False
+    while len(seen) < count:
+        if sign is None:  # on x4 = 0: stick inside S0, else into the side the field points
+            s = P["a2"] * x[2] + P["a1"] * x[1] + P["a0"] * x[0]
+            if abs(s) >= P["gamma"]:
+                sign = -np.sign(s)
+                continue
+            seen.append(x.copy())
+            _, x, level = stick_closed_form(x, P)
+            sign, lift = (-1.0 if level > 0 else 1.0), True
+            continue
+        if lift:
+            x, lift = lifted(x, sign), False
+        _, x = slip_solve_ivp(x, sign, P)
+        x, sign = np.array(x, float), None
+        x[3] = 0.0
+    return seen
+
+
+def test_the_census_finds_the_stick_slip_cycle_and_every_start_reaches_it():
+    """A census over box starts and starts at rest in S0, no signature given: one cycle, which the closed-form
+    stick and solve_ivp slips close over one period, and from every start the hand-followed stick–slip motion
+    reaches the cycle's |x3| at entry."""
+    P = PARAMETER_SETS_4["real pair"]
+    starts, _ = study.census_starts(P, 6, 3)
+    census = orbits.census(SYSTEM, starts, params=P, progress=False)
+    assert len(census.cycles) == 1
+    o = census.cycles[0]
+    assert o.is_stable and census.basin_fractions == {"cycle 0": 1.0}
+    k = next(i for i, seg in enumerate(o.signature) if seg.mode == "stick")
+    o = o.rotated(k)
+    x, t = independent_period(o.states[0], P, 2)
+    assert t == pytest.approx(o.period, rel=1e-12)
+    np.testing.assert_allclose(x, o.states[0], rtol=0, atol=1e-11)
+    for x0, _ in starts:
+        last = entries_by_hand(x0, P, 24)[-1]
+        assert abs(last[2]) == pytest.approx(abs(o.states[0][2]), rel=1e-8)
