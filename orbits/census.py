@@ -679,7 +679,9 @@ def _equilibria(system: HybridSystem, p: np.ndarray, results: list[dict]) -> lis
             xs = np.linalg.solve(parts[0], -parts[1])
         except np.linalg.LinAlgError:
             return x
-        return xs if np.max(np.abs(xs - x)) <= 1e-6 * max(scale, float(np.max(np.abs(x)))) else x
+        # the mode's only rest point: a run that came to rest (|f| small) near it stopped short of it by
+        # |x − x*| ≤ ‖A⁻¹‖ |f|, far above rounding when the approach is slow
+        return xs if np.max(np.abs(xs - x)) <= 1e-3 * max(scale, float(np.max(np.abs(x)))) else x
 
     def on_continuum(x: np.ndarray, mode: str) -> bool:
         parts = affine(mode)
@@ -711,6 +713,7 @@ def _equilibria(system: HybridSystem, p: np.ndarray, results: list[dict]) -> lis
             x = exact(r["limit"], r["limit_mode"])
             if at_rest(stepper, x, r["limit_mode"], scale, tol=1e-6):
                 add(x, r["limit_mode"])
+                r["rest"] = x
     return found
 
 
@@ -743,7 +746,7 @@ def _outcome(r: dict, catalogue: _Catalogue, equilibria: list[Equilibrium]) -> O
         cycle = catalogue.index(_orbit(catalogue.system, r["orbits"][r["forward_source"]][1], catalogue.p))
     elif kind == "cycle":
         kind = "failed"
-    end = r["limit"] if r.get("limit") is not None else r["final"]
+    end = r.get("rest", r["limit"] if r.get("limit") is not None else r["final"])
     if kind == "equilibrium" and end is not None and equilibria:
         members = [i for i, e in enumerate(equilibria) if e.continuum and e.mode == r.get("limit_mode")]
         distances = [float(np.max(np.abs(e.state - end))) for e in equilibria]
