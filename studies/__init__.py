@@ -20,7 +20,8 @@ class Study:
 
 STUDIES = (
     Study("shen_wang", "Shen & Wang — hunting of a servo with dry friction and the critical dead-zone", "shen_wang",
-          "summary.md", ("fig7.png", "critical_curves.png", "existence_vs_reach.png", "series.png")),
+          "summary.md", ("fig7.png", "critical_curves.png", "existence_vs_reach.png", "census_bistability.png",
+                          "series.png")),
     Study("ruderman", "Ruderman — integral action with a Coulomb relay: stick–slip convergence, no limit cycle",
           "ruderman", "summary.md", ("fig4_phase_set1.png", "fig5_x2_set1.png", "fig6_phase_sets2_3.png",
                                      "fig7_x2_sets2_3.png", "fig8_x2_set4.png", "fig8_x2_set4_log.png", "chart_bc.png",

@@ -170,8 +170,8 @@ def section_chaos(out: Path, n_map: int, n_exact: int) -> list[str]:
         attractor = _describe(pm, traj.x[-1], k, dist, L)
         rows.append({"P": P, "D": D, "system": "paper's map", "steps": n_map, "lambda1": L.exponents[0],
                      "stderr1": L.stderr[0], "lambda2": L.exponents[1], "recurrence": k, "distance": dist})
-        lines.append(f"| ({P}, {D}) | paper's piecewise-affine map | {n_map} | {L.exponents[0]:+.5f} ± {2 * L.stderr[0]:.1e} | "
-                     f"{L.exponents[1]:+.5f} ± {2 * L.stderr[1]:.1e} | {attractor} |")
+        lines.append(f"| ({P}, {D}) | paper's piecewise-affine map | {n_map} | {L.exponents[0]:+.2e} ± {2 * L.stderr[0]:.1e} | "
+                     f"{L.exponents[1]:+.2e} ± {2 * L.stderr[1]:.1e} | {attractor} |")
         axes[0, col].plot(np.degrees(traj.x[:, 0]), np.degrees(traj.x[:, 2]), ",", alpha=0.5)
         system = kollar_stepan(control="sampled", P=P, D=D, tau=TAU, name=f"ks_sampled_{col}")
         sm = orbits.StroboscopicMap(system, "tick")
@@ -184,8 +184,8 @@ def section_chaos(out: Path, n_map: int, n_exact: int) -> list[str]:
         size = float(np.ptp(exact.x[-2000:, 0]))
         rows.append({"P": P, "D": D, "system": "exact sampled-data", "steps": n_exact, "lambda1": Le.exponents[keep[0]],
                      "stderr1": Le.stderr[keep[0]], "lambda2": Le.exponents[keep[1]], "recurrence": ke, "distance": de})
-        lines.append(f"| ({P}, {D}) | exact sampled-data system | {n_exact} | {Le.exponents[keep[0]]:+.5f} ± "
-                     f"{2 * Le.stderr[keep[0]]:.1e} | {Le.exponents[keep[1]]:+.5f} ± {2 * Le.stderr[keep[1]]:.1e} | "
+        lines.append(f"| ({P}, {D}) | exact sampled-data system | {n_exact} | {Le.exponents[keep[0]]:+.2e} ± "
+                     f"{2 * Le.stderr[keep[0]]:.1e} | {Le.exponents[keep[1]]:+.2e} ± {2 * Le.stderr[keep[1]]:.1e} | "
                      f"{_recurrence_text(ke, de, Le.exponents[keep[0]], Le.stderr[keep[0]], size)} |")
         axes[1, col].plot(np.degrees(exact.x[:, 0]), np.degrees(exact.x[:, 2]), ",", alpha=0.5)
         for r, name in enumerate(("paper's map (zone frozen per interval)", "exact sampled-data system")):
@@ -198,12 +198,56 @@ def section_chaos(out: Path, n_map: int, n_exact: int) -> list[str]:
               "For the exact system the clock's exponent (exactly 0) is left out. The attractor column gives the shortest "
               "recurrence of the last iterates and, where it closes, the periodic point solved exactly as a map cycle.",
               "",
-              "Answer to the paper's question. A chaotic attractor needs a positive largest exponent. At both example points "
-              "the largest exponent is zero or negative within its uncertainty, for the paper's map and for the exact "
-              "sampled-data system alike: the motions that 'look chaotic' are quasi-periodic (exponent 0, no recurrence) or "
-              "periodic with a long period (negative exponent, exact recurrence). The irregular look comes from the slow "
-              "rotation on the invariant circle and the switching between belt zones, not from sensitive dependence.", ""]
+              answer(pd.DataFrame(rows)), ""]
     return lines
+
+
+NAMES = {"paper's map": "the paper's map", "exact sampled-data": "the exact sampled-data system"}
+"""How the systems of lyapunov.csv are named in sentences."""
+
+
+def upper_bound(at: pd.DataFrame) -> float:
+    """The largest λ₁ + 2σ over the rows: no exponent above it is compatible with the runs.
+
+    Parameters
+    ----------
+    at : rows of lyapunov.csv (columns ``lambda1``, ``stderr1``, per sampling step).
+
+    Returns
+    -------
+    float
+        max(λ₁ + 2σ) per step.
+    """
+    return float((at["lambda1"] + 2 * at["stderr1"]).max())
+
+
+def answer(lyap: pd.DataFrame) -> str:
+    """The paragraph answering the paper's question, worded for what the table shows and no more.
+
+    Parameters
+    ----------
+    lyap : the rows of lyapunov.csv (``P``, ``D``, ``system``, ``steps``, ``lambda1``, ``stderr1``).
+
+    Returns
+    -------
+    str
+        "chaos is possible" where some λ₁ − 2σ > 0; otherwise "no positive exponent detected" with the steps
+        of every run and the bound max(λ₁ + 2σ), and what that does not exclude.
+    """
+    positive = lyap[lyap["lambda1"] - 2 * lyap["stderr1"] > 0]
+    runs = ", ".join(f"{NAMES.get(r['system'], r['system'])} at ({r['P']:g}, {r['D']:g}): {int(r['steps'])} steps"
+                     for _, r in lyap.iterrows())
+    if len(positive):
+        return ("Answer to the paper's question. A positive largest exponent beyond 2σ is detected in " +
+                ", ".join(f"{NAMES.get(r['system'], r['system'])} at ({r['P']:g}, {r['D']:g})"
+                          for _, r in positive.iterrows()) +
+                f" ({runs}): chaos is possible there.")
+    return ("Answer to the paper's question, as far as these runs go. A chaotic attractor needs a positive largest "
+            f"exponent; none is detected ({runs}): at both example points λ₁ lies below {upper_bound(lyap):.1e} per step "
+            f"({upper_bound(lyap) / TAU:.2g} s⁻¹) at 2σ, for the paper's map and for the exact sampled-data system "
+            "alike. That is what one expects of quasi-periodic motion (exponent 0, no recurrence) or of a long-period "
+            "cycle (negative exponent, exact recurrence), which the attractor column shows where it closes; it does not "
+            "exclude chaos with an exponent smaller than the bound, nor chaos on an attractor these starts do not reach.")
 
 
 def _recurrence_text(k: int, dist: float, lam: float, err: float, size: float = np.inf) -> str:
@@ -213,7 +257,7 @@ def _recurrence_text(k: int, dist: float, lam: float, err: float, size: float = 
         return f"period-{k} cycle (exact recurrence)"
     if lam + 2 * err < 0:
         return f"converging (closest return after {k} steps: {dist:.1e})"
-    return f"no recurrence (closest return after {k} steps: {dist:.1e}): quasi-periodic"
+    return f"no recurrence (closest return after {k} steps: {dist:.1e}); λ₁ consistent with 0, as for quasi-periodic motion"
 
 
 def _describe(pm: orbits.PiecewiseMap, x, k: int, dist: float, L) -> str:
@@ -228,8 +272,8 @@ def _describe(pm: orbits.PiecewiseMap, x, k: int, dist: float, L) -> str:
 
 
 def sections(out: Path, quick: bool) -> list[str]:
-    return section_chart(out, 30 if quick else 120) + section_chaos(out, 4000 if quick else 200000,
-                                                                    600 if quick else 20000)
+    return section_chart(out, 30 if quick else 120) + section_chaos(out, 20000 if quick else 200000,
+                                                                    3000 if quick else 100000)
 
 
 def claims(out: Path) -> list[tuple[str, str, str]]:
@@ -242,8 +286,8 @@ def claims(out: Path) -> list[tuple[str, str, str]]:
 
     def exponents(P, D):
         at = lyap[(lyap["P"] == P) & (lyap["D"] == D)]
-        return "; ".join(f"{r['system']}: λ₁ = {r['lambda1']:+.4f} ± {2 * r['stderr1']:.1e} per step"
-                         for _, r in at.iterrows()), bool((at["lambda1"] - 2 * at["stderr1"] > 0).any())
+        return at, "; ".join(f"{r['system']}: λ₁ = {r['lambda1']:+.1e} ± {2 * r['stderr1']:.1e} per step over "
+                             f"{int(r['steps'])} steps" for _, r in at.iterrows())
 
     rows = [
         ("Neglecting backlash the sampled system ζ_{n+1} = Φ ζ_n is stable iff all |eig Φ| < 1, decided by the Möbius "
@@ -256,11 +300,15 @@ def claims(out: Path) -> list[tuple[str, str, str]]:
          "confirmed, and τ_c computed"),
     ]
     for (P, D), kind in zip(EXAMPLES, ("Fig. 3(a)", "Fig. 3(b)")):
-        text, positive = exponents(P, D)
+        at, text = exponents(P, D)
+        positive = bool((at["lambda1"] - 2 * at["stderr1"] > 0).any())
+        steps = " and ".join(f"{int(r['steps'])} steps of {NAMES.get(r['system'], r['system'])}" for _, r in at.iterrows())
         rows.append((f"{kind}, P = {P} N·m, D = {D} N·m·s: with backlash and sampling the motion looks chaotic "
                      "(the paper leaves open whether this is numerical).", text,
-                     "chaos possible: a positive exponent" if positive else
-                     "not chaotic: no Lyapunov exponent positive beyond 2σ (quasi-periodic or long-period motion)"))
+                     "chaos possible: a positive exponent beyond 2σ" if positive else
+                     f"no positive exponent detected over {steps}: λ₁ < {upper_bound(at):.1e} per step at 2σ "
+                     "(consistent with quasi-periodic or long-period motion; chaos with a smaller exponent is not "
+                     "excluded)"))
     return rows
 
 

@@ -163,6 +163,19 @@ def reference_P_h(out: Path) -> tuple[float, str]:
     return P_H_DOCUMENTED, "the value section 4 computes; its table is not in this folder"
 
 
+def reference_P_c(out: Path) -> float:
+    """Where the exact model's border equilibria lose their open basin at D = 0.2 (P_c of section 4: the slowest
+    contact eigenvalue turns complex), from its fig2_curves.csv; NaN when that table is not in ``out``."""
+    path = out / "fig2_curves.csv"
+    if path.exists():
+        df = pd.read_csv(path)
+        if "P_complex" in df:
+            row = df[np.isclose(df["D"], D_FIXED)].dropna(subset=["P_complex"])
+            if len(row):
+                return float(row["P_complex"].iloc[0])
+    return np.nan
+
+
 def fits(cycles: pd.DataFrame, branch: pd.DataFrame) -> dict[str, float]:
     """The two scalings read from the tables.
 
@@ -335,7 +348,8 @@ def _lines(df: pd.DataFrame, fit: dict, P_h: float, P_h_source: str, branch: orb
         f"w = {crossings['P_h'] / R0:.4g} r0 and "
         f"P0 at w = {crossings['P0'] / R0:.4g} r0; for smaller w the smoothed equilibrium is unstable for every P (at "
         f"w = {min(df['width_over_r0'][df['model'] == 'smoothed']):g} r0 a saddle with the free-fall eigenvalue "
-        f"{crossings['fall']:+.4g} s⁻¹), while the exact equilibria attract for P0 < P < P_h (section 4). (iii) The "
+        f"{crossings['fall']:+.4g} s⁻¹), while the exact model's border equilibria keep an open basin for P0 < P < P_c "
+        "(sections 4 and 4c). (iii) The "
         f"cycle at P = {P_FIXED} is continued in w from 0.01 r0 ({ends}); its amplitude does shrink to zero — but as the "
         f"smoothing gets coarser, at the Hopf point w* = {fit['w_star_over_r0']:.5g} r0 where P_hopf(w*) = {P_FIXED}, with "
         f"peak-to-peak Δ ∝ (w* − w)^{fit['k_hopf']:.3g} (½ at a Hopf point). As w → 0 it tends to the exact cycle "
@@ -365,7 +379,11 @@ def claims_smoothed(out: Path) -> list[tuple[str, str, str]]:
     shrinks_to_zero_at_zero_width = bool(finest["amplitude_Delta"] < 0.5 * exact["amplitude_Delta"])
     # convergence needs a Hopf point at every small width, the finest one close to P_h
     finest_width = sm.sort_values("width_over_r0").iloc[0]
-    hopf_to_Ph = bool(np.isfinite(finest_width["P_hopf"]) and abs(finest_width["P_hopf"] - P_h) < 0.05 * P_h)
+    P_c = reference_P_c(out)
+    loss, loss_name = (P_c, "P_c") if np.isfinite(P_c) else (P_h, "P_h")
+    hopf_to_loss = bool(np.isfinite(finest_width["P_hopf"]) and abs(finest_width["P_hopf"] - loss) < 0.05 * loss)
+    against = (f"the exact model's P_c = {P_c:.4g} N·m, where its equilibria lose their open basin (its cycle is born "
+               f"at P_h = {P_h:.4g})" if np.isfinite(P_c) else f"the exact model's P_h = {P_h:.4g} N·m")
     return [
         ("With one of the approximate spring characteristics, unstable periodic solutions appeared to the right of the "
          "smashed line while the fixed points were stable; their amplitude decreased as the approximation became more "
@@ -384,11 +402,12 @@ def claims_smoothed(out: Path) -> list[tuple[str, str, str]]:
          "confirmed" if shrinks_to_zero_at_zero_width else
          "not reproduced: the amplitude shrinks to zero as the smoothing gets coarser, not finer"),
         ("The fixed points lose stability at the smashed line (from the smoothed models).",
-         f"P_hopf(w) of the smoothed equilibrium against the exact model's P_h = {P_h:.4g} N·m: "
+         f"P_hopf(w) of the smoothed equilibrium against {against}: "
          + ", ".join(f"w = {r['width_over_r0']:g} r0: {r['P_hopf']:.4g}" for _, r in with_hopf.iterrows())
          + f"; no Hopf point (z = 0 always unstable) for w ≤ {sm[sm['P_hopf'].isna()]['width_over_r0'].max():g} r0",
-         "P_hopf(w) → P_h as w → 0" if hopf_to_Ph else
-         "no convergence: P_hopf(w) ∝ R_w'(0) ∝ e^{−r0/w} falls through P_h and below P0; a smoothing artefact"),
+         f"P_hopf(w) → {loss_name} as w → 0" if hopf_to_loss else
+         f"no convergence: P_hopf(w) ∝ R_w'(0) ∝ e^{{−r0/w}} falls through {loss_name} and below P0; a smoothing "
+         "artefact"),
         claims_corner(out),
     ]
 

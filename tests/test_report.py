@@ -19,9 +19,10 @@ import pytest
 from orbits.studies import STUDIES
 
 TABLES = {
-    "shen_wang": ("cycles.csv", "fig7.csv", "critical_Ti2.5_K2.csv", "existence_vs_reach.csv", "return_map_check.csv"),
-    "ruderman": ("appendix_b.csv", "return_map.csv", "nonexistence.csv", "stick_slip_sequences.csv", "chart_bc.csv",
-                 "fourth_return_map.csv", "fourth_find_orbit.csv"),
+    "shen_wang": ("cycles.csv", "fig7.csv", "critical_Ti2.5_K2.csv", "existence_vs_reach.csv", "census_points.csv",
+                  "census_issue_point.json", "return_map_check.csv"),
+    "ruderman": ("appendix_b.csv", "return_map.csv", "nonexistence.csv", "census.csv", "stick_slip_sequences.csv",
+                 "chart_bc.csv", "fourth_return_map.csv", "fourth_find_orbit.csv", "fourth_census.csv"),
     "kollar_stepan": ("linear_boundary.csv", "equilibria.csv", "cycles.csv", "asymmetric.csv", "fig2_curves.csv",
                       "smoothed_cycles.csv", "smoothed_branch.csv", "smoothed_corner.csv"),
     "kollar_stepan_sampled": ("delayed_chart.csv", "delayed_boundary.csv", "critical_delay.csv", "lyapunov.csv"),
