@@ -546,9 +546,11 @@ class _Run:
             return True
         if "amplitude_infinite" in st.detect and np.max(last.amplitude) > st.amplitude_growth * self.amplitude:
             self.events.append(BranchEvent("amplitude_infinite", self.parameter, last.value, last, detail=(
-                f"amplitude {np.max(last.amplitude):.3g} > {st.amplitude_growth:g} × the first: the cycle grows without "
-                f"bound as {self.parameter} → {last.value:.10g}"), system=self.system))
-            self.stop = f"amplitude → ∞ near {self.parameter} = {last.value:.10g}"
+                f"amplitude {np.max(last.amplitude):.3g} > {st.amplitude_growth:g} × the first at {self.parameter} = "
+                f"{last.value:.10g}, where the branch was ended (Continuation.amplitude_growth): the cycle is growing "
+                "without bound; its limit lies beyond this value"), system=self.system))
+            self.stop = (f"amplitude passed {st.amplitude_growth:g} × the first at {self.parameter} = {last.value:.10g} "
+                         "(growing without bound)")
             return True
         return False
 

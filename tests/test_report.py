@@ -24,7 +24,8 @@ TABLES = {
     "ruderman": ("appendix_b.csv", "return_map.csv", "nonexistence.csv", "census.csv", "stick_slip_sequences.csv",
                  "chart_bc.csv", "fourth_return_map.csv", "fourth_find_orbit.csv", "fourth_census.csv"),
     "kollar_stepan": ("linear_boundary.csv", "equilibria.csv", "cycles.csv", "asymmetric.csv", "fig2_curves.csv",
-                      "smoothed_cycles.csv", "smoothed_branch.csv", "smoothed_corner.csv"),
+                      "bistability.csv", "scale_free.csv", "smoothed_cycles.csv", "smoothed_branch.csv",
+                      "smoothed_corner.csv"),
     "kollar_stepan_sampled": ("delayed_chart.csv", "delayed_boundary.csv", "critical_delay.csv", "lyapunov.csv"),
 }
 
