@@ -718,13 +718,9 @@ def _equilibria(system: HybridSystem, p: np.ndarray, results: list[dict]) -> lis
 
 
 def _inside(system: HybridSystem, x: np.ndarray, mode: str, p: np.ndarray) -> bool:
-    import casadi as ca
-
-    region = system.mode(mode).region
-    if region is None:
-        return False
-    values = np.array(ca.Function("region", [system.x, system.p], [region])(x, p), dtype=float)
-    return bool(np.all(values > 0))
+    """x lies strictly inside ``mode``'s declared region (False for a mode without one)."""
+    margins = system.region_margins(mode, x, p)
+    return bool(margins.size and np.all(margins > 0))
 
 
 def _stability(system, fns, x, mode, p) -> bool | None:

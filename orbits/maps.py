@@ -36,7 +36,7 @@ from .errors import ModelError, OrbitsError
 from .flows import function_name
 from .memo import Memo
 from .numeric import NumericFunction
-from .system import Expr, HybridSystem, SymbolSet, _finite_number, as_column
+from .system import Expr, HybridSystem, SymbolSet, as_column, finite_number
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,7 @@ class PiecewiseMap:
         self.states = SymbolSet(states, "state")
         params = dict(params or {})
         self.params = SymbolSet(list(params), "parameter")
-        self.defaults = {k: _finite_number(v, f"default of parameter {k!r}") for k, v in params.items()}
+        self.defaults = {k: finite_number(v, f"default of parameter {k!r}") for k, v in params.items()}
         self.pieces: dict[str, Piece] = {}
         self.cached = Memo()
 
@@ -105,7 +105,7 @@ class PiecewiseMap:
         for k, v in (overrides or {}).items():
             if k not in values:
                 raise ModelError(f"unknown parameter {k!r} for map {self.name!r}; parameters: {list(values)}")
-            values[k] = _finite_number(v, f"parameter {k!r}")
+            values[k] = finite_number(v, f"parameter {k!r}")
         return np.array([values[k] for k in self.params.names])
 
     # ------------------------------------------------------------------ numerics

@@ -176,7 +176,7 @@ class HybridSystem:
         self.name = name
         self.states = SymbolSet(states, "state")
         self.params = SymbolSet(list(params), "parameter")
-        self.defaults = {k: _finite_number(v, f"default of parameter {k!r}") for k, v in params.items()}
+        self.defaults = {k: finite_number(v, f"default of parameter {k!r}") for k, v in params.items()}
         self.modes: dict[str, Mode] = {}
         self.events: dict[str, Event] = {}
         self.transitions: list[Transition] = []
@@ -357,7 +357,7 @@ class HybridSystem:
         for key, value in (overrides or {}).items():
             if key not in values:
                 raise ModelError(f"unknown parameter {key!r} for system {self.name!r}; parameters: {list(values)}")
-            values[key] = _finite_number(value, f"parameter {key!r}")
+            values[key] = finite_number(value, f"parameter {key!r}")
         return np.array([values[k] for k in self.params.names], dtype=float)
 
     def param_dict(self, values: np.ndarray | Mapping[str, float] | None = None) -> dict[str, float]:
@@ -381,6 +381,17 @@ class HybridSystem:
             raise ModelError(f"{what} must be finite; got {x.tolist()}")
         return x
 
+    def region_margins(self, mode: str, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The values r_i(x, p) of ``mode``'s declared region (inside where all are ≥ 0); empty if it declares none.
+
+        ``p`` is the parameter vector (:meth:`param_values`)."""
+        m = self.mode(mode)
+        if m.region is None:
+            return np.zeros(0)
+        f = self.cached(("region", mode), lambda: ca.Function(f"region_{list(self.modes).index(mode)}",
+                                                              [self.x, self.p], [m.region]))
+        return np.array(f(np.asarray(x, float), np.asarray(p, float)), dtype=float).ravel()
+
     def fingerprint(self) -> dict[str, list[str]]:
         """The names that identify the system's structure (states, parameters, modes, events), kept in saved files."""
         return {"states": list(self.states.names), "params": list(self.params.names), "modes": list(self.modes),
@@ -394,13 +405,11 @@ class HybridSystem:
         """
         xv = self.state_vector(x, "state x")
         p = self.param_values(params)
-        tests = self.cached("regions", lambda: {
-            m.name: ca.Function(f"region_{i}", [self.x, self.p], [m.region])
-            for i, m in enumerate(self.modes.values()) if m.region is not None})
-        if not tests:
+        regional = [m.name for m in self.modes.values() if m.region is not None]
+        if not regional:
             raise ModelError(f"no mode of system {self.name!r} declares a region: add_mode(name, rhs, region=[...]) "
                              "says where each mode applies, or give starts as (x0, mode) pairs")
-        inside = [name for name, f in tests.items() if bool(np.all(np.array(f(xv, p)) >= 0))]
+        inside = [name for name in regional if bool(np.all(self.region_margins(name, xv, p) >= 0))]
         if len(inside) != 1:
             what = "no mode's region holds it" if not inside else f"it lies in the regions of {inside}"
             raise ModelError(f"cannot pick the mode of x = {xv.tolist()} in system {self.name!r}: {what}; give the "
@@ -481,7 +490,7 @@ def as_column(expr, size: int, what: str, allowed: Sequence[ca.SX], owner: str) 
     return col
 
 
-def _finite_number(value, what: str) -> float:
+def finite_number(value, what: str) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
