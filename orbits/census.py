@@ -38,7 +38,7 @@ import numpy as np
 from .deflation import deflated_newton, rotations
 from .errors import ModelError, NoCycleFound, OrbitNotFound, OrbitsError
 from .files import atomic_write, check_fingerprint, read_saved, result_path
-from .find import refuse_centre, solve_guess, verified_orbit
+from .find import refuse_centre, solve_guess, solve_settled, verified_orbit
 from .guess import Guess, default_horizon
 from .jobs import run_jobs
 from .motion import Motion, at_rest, model_scale, survey
@@ -487,7 +487,7 @@ def _survey_start(system, rev, p, t_max, rtol, solver, x0, mode, solved: list[Or
             continue
         try:
             refuse_centre(system, g, p)
-            orbit = solve_guess(system, g, p, solver if source == "forward" else newton)
+            orbit = solve_settled(system, g, p, solver) if source == "forward" else solve_guess(system, g, p, newton)
             solved.append(orbit)
         except NoCycleFound as exc:
             if source == "forward" and exc.status == "centre":

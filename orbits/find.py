@@ -47,7 +47,23 @@ def find_orbit(system: HybridSystem, signature: Sequence | None = None, x0=None,
     p = system.param_values(params)
     guess = _guess(system, signature, x0, mode, p, states, durations, t_max)
     refuse_centre(system, guess, p)
-    return solve_guess(system, guess, p, solver)
+    return solve_settled(system, guess, p, solver) if signature is None else solve_guess(system, guess, p, solver)
+
+
+def solve_settled(system: HybridSystem, guess: Guess, p: np.ndarray, solver: Shooting) -> Orbit:
+    """:func:`solve_guess` for a guess a simulation settled onto, kept on that cycle.
+
+    The guess recurs to 1e-7, yet IPOPT can move it to another solution (its bound push lifts very short
+    durations off zero); when the period moves by more than 1e-3, Newton from the guess itself decides.
+    """
+    orbit = solve_guess(system, guess, p, solver)
+    settled_period = float(np.sum(guess.durations))
+    if solver.method == "ipopt" and abs(orbit.period - settled_period) > 1e-3 * settled_period:
+        try:
+            return solve_guess(system, guess, p, solver.replace(method="newton"))
+        except OrbitNotFound:
+            pass
+    return orbit
 
 
 CENTRE_TOL = 1e-8

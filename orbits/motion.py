@@ -327,7 +327,10 @@ def _diagnose(stepper: Stepper, crossings: list[Crossing], x: np.ndarray, mode: 
     if lam - band > 0:
         verdict = "chaotic: a positive exponent beyond its 2σ band"
     elif lam + band < 0:
-        verdict = "still contracting: a cycle or equilibrium may be reached after t_max"
+        return ("undecided", f"by t = {t:.6g} the motion from this start is bounded (largest ‖x‖∞ sampled over the "
+                f"second half: {peak:.4g}) and still contracting (largest Lyapunov exponent of its event map "
+                f"{lam:.4g} ± {band:.2g} per time unit): a cycle or equilibrium may be reached later; raise t_max",
+                (lam, band), None)
     else:
         verdict = "no positive exponent detected (quasi-periodic motion, a long period or a long transient)"
     return ("aperiodic", f"the motion from this start stays bounded (largest ‖x‖∞ sampled over t ∈ [{t / 2:.6g}, "

@@ -175,3 +175,31 @@ def test_census_on_the_command_line(tmp_path, capsys):
     assert (tmp_path / "relay.census.json").is_file()
     assert main(["census", "relay", "--lo=-1,-1", "--hi=1,1,1"]) == 2
     assert "same non-zero length" in capsys.readouterr().err
+
+
+def test_find_orbit_stays_on_the_cycle_the_motion_settled_onto():
+    """A saturation loop (found by the coexistence property test) whose settled cycle has segments of 9e-4: IPOPT's
+    bound push moved that guess onto another, unstable cycle of period 0.5506. The reference is a SciPy simulation
+    of the loop written here: from the cycle's first state it returns to itself after one period."""
+    from scipy.linalg import matrix_balance
+
+    from orbits.models.lure import saturation_loop
+
+    P = Plant.from_transfer_function([10404.811914138882, 328181.0157998313, 2587018.321913216],
+                                     [1.0, 242.84879886579705, 15294.172028300802, 82296.27905264625,
+                                      153379.76785276804, 96096.09965861787])
+    _, (sc, _) = matrix_balance(P.A, permute=False, separate=True)
+    P = Plant(P.A * sc[None, :] / sc[:, None], P.B / sc, P.C * sc)
+    limit, k = 398.09844021288745, 272.01356284820673
+    system = saturation_loop(P, limit=limit, k=k)
+    x0 = np.array([0.048914582786165006, 0.030686535646482604, 0.2116330179570074, 0.4549256432801485,
+                   0.20067565305975954])
+    orbit = orbits.find_orbit(system, x0=x0, mode=system.mode_at(x0))
+    assert orbit.is_stable
+
+    def field(_, x):
+        return P.A @ x - P.B * np.clip(k * (P.C @ x), -limit, limit)
+
+    x1 = orbit.states[0]
+    end = solve_ivp(field, (0.0, orbit.period), x1, method="DOP853", rtol=1e-12, atol=1e-14, max_step=1e-4).y[:, -1]
+    assert np.max(np.abs(end - x1)) <= 1e-6 * np.max(np.abs(x1))
