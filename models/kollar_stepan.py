@@ -71,7 +71,8 @@ def derivation():
     return symbols, sp.simplify(rm * sol[acc[2]] - rw / Rw * sol[acc[0]]), sp.simplify(sol[acc[1]])
 
 
-def _casadi(expr, symbols, values):
+def sympy_to_casadi(expr, symbols, values):
+    """A SymPy expression of the named ``symbols`` as a CasADi expression of ``values`` ({name: SX})."""
     import sympy as sp
 
     names = list(values)
@@ -108,7 +109,8 @@ def kollar_stepan(P: float = 1.0, D: float = 0.2, backlash: bool = True, name: s
     for zone, Rs in zones.items():
         subs = {k: p[k] for k in ("M", "m", "l", "m_m", "r_m", "R_w", "r_w", "g", "K")} | \
             {"R_s": Rs, "Q": Q, "phi": phi, "dDelta": dDelta}
-        sys.add_mode(zone, [dphi, dDelta, _casadi(phi_dd, symbols, subs), _casadi(Delta_dd, symbols, subs)] + held)
+        sys.add_mode(zone, [dphi, dDelta, sympy_to_casadi(phi_dd, symbols, subs),
+                            sympy_to_casadi(Delta_dd, symbols, subs)] + held)
     if backlash:
         sys.add_event("enter_right", Delta - p.r0, +1)
         sys.add_event("leave_right", Delta - p.r0, -1)
@@ -139,9 +141,7 @@ def P0(**physical) -> float:
 def linear_matrix(P: float, D: float, **physical) -> np.ndarray:
     """A of ż = A z for the system without backlash (R_s = s Δ), numerically."""
     sys = kollar_stepan(P, D, backlash=False, **physical)
-    from orbits.functions import functions_of
-
-    A, _ = functions_of(sys).affine_parts("linear")(sys.param_values())
+    A, _ = sys.affine_parts("linear")
     return A
 
 

@@ -51,7 +51,7 @@ from __future__ import annotations
 import casadi as ca
 
 from orbits import HybridSystem
-from orbits.models.kollar_stepan import LAB, _casadi, derivation
+from orbits.models.kollar_stepan import LAB, derivation, sympy_to_casadi
 
 SIGNATURE = [("smooth", "section")]
 """The signature of a cycle that crosses φ = 0 upwards once per period."""
@@ -88,7 +88,7 @@ def kollar_stepan_smooth(P: float = 1.0, D: float = 0.2, width: float = 1e-4, na
     subs = {k: values[k] for k in ("M", "m", "l", "m_m", "r_m", "R_w", "r_w", "g", "K")} | \
         {"R_s": smoothed_force(Delta, values["s"], values["r0"], p.width), "Q": p.P * phi + p.D * dphi, "phi": phi,
          "dDelta": dDelta}
-    sys.add_mode("smooth", [dphi, dDelta, _casadi(phi_dd, symbols, subs), _casadi(Delta_dd, symbols, subs)])
+    sys.add_mode("smooth", [dphi, dDelta, sympy_to_casadi(phi_dd, symbols, subs), sympy_to_casadi(Delta_dd, symbols, subs)])
     sys.add_event("section", phi, +1)
     sys.add_transition("smooth", "section", "smooth")
     return sys
@@ -152,7 +152,7 @@ def kollar_stepan_corner(P: float = 1.0, D: float = 0.2, width: float = 5e-5, na
     for zone, R in forces.items():
         subs = {k: values[k] for k in ("M", "m", "l", "m_m", "r_m", "R_w", "r_w", "g", "K")} | \
             {"R_s": R, "Q": p.P * phi + p.D * dphi, "phi": phi, "dDelta": dDelta}
-        sys.add_mode(zone, [dphi, dDelta, _casadi(phi_dd, symbols, subs), _casadi(Delta_dd, symbols, subs)])
+        sys.add_mode(zone, [dphi, dDelta, sympy_to_casadi(phi_dd, symbols, subs), sympy_to_casadi(Delta_dd, symbols, subs)])
     for side, sign in (("right", 1), ("left", -1)):
         inner, outer = sign * Delta - (r0 - w), sign * Delta - (r0 + w)
         sys.add_event(f"enter_blend_{side}", inner, +1)

@@ -25,6 +25,7 @@ from .errors import (
     SimulationError,
     ZenoError,
 )
+from .events import TestFunction
 from .find import find_orbit
 from .guess import Guess
 from .maps import MapCycle, PiecewiseMap, StroboscopicMap, delayed_feedback, zoh
@@ -33,6 +34,7 @@ from .orbit import Orbit
 from .shooting import Shooting, ShootingProblem, shooting_problem
 from .signature import Segment, Signature
 from .simulate import Crossing, Simulation, simulate
+from .stops import Stop
 from .system import Event, HybridSystem, Mode, SlidingMode, Transition
 
 __all__ = [
@@ -68,6 +70,8 @@ __all__ = [
     "Signature",
     "SignatureError",
     "Simulation",
+    "Stop",
+    "TestFunction",
     "SimulationError",
     "SlidingMode",
     "StroboscopicMap",

@@ -1,55 +1,23 @@
-"""Test functions of a continued periodic orbit, and what their sign changes mean.
+"""Test functions of multipliers and guards: the numerical pieces behind :mod:`orbits.events`.
 
-Every test function ψ is evaluated at each accepted point; a sign change between two points is an
-event, located on the branch to the requested tolerance. With μ_i the non-trivial multipliers, τ
-the unit tangent of the branch in (z, λ) and DG = [F_z, F_λ]:
-
-=====================  ===============================================  ======================
-kind                   test function                                    meaning of ψ = 0
-=====================  ===============================================  ======================
-fold                   τ_λ                                              the branch turns back
-branch_point           det [DG; τᵀ]                                     branches cross
-period_doubling        Π (1 + μ_i)                                      a real μ passes −1
-neimark_sacker         Π_{i<j} (μ_i μ_j − 1)                            a complex pair passes |μ| = 1
-grazing (segment k)    d_k h_x f(y_k)  (≥ 0 when admissible)            end event met tangentially
-interior_grazing       −max d_e h_e(x(t)) over interior maxima          a guard touches zero inside
-collapse (segment k)   T_k                                              a duration reaches zero
-condition (segment k)  c_k(y_k)                                         the transition's selection flips
-=====================  ===============================================  ======================
-
-The last four are *admissibility margins*: positive on an admissible orbit. When one crosses zero
-the orbit beyond is not an orbit of the system: the branch stops there, or changes signature.
-Neimark–Sacker's product also vanishes at neutral saddles (real μ_i μ_j = 1); those are not events.
+``multiplier_tests`` gives the period-doubling and Neimark–Sacker functions Π (1 + μ_i) and
+Π_{i<j} (μ_i μ_j − 1) of the non-trivial multipliers; Neimark–Sacker's product also vanishes at
+neutral saddles (real μ_i μ_j = 1), which ``is_neimark_sacker`` tells apart. ``interior_maximum``
+finds the largest interior maximum of a guard along a segment from samples of h and ḣ.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-ADMISSIBILITY = ("grazing", "interior_grazing", "collapse", "condition")
-BIFURCATIONS = ("fold", "branch_point", "period_doubling", "neimark_sacker")
-LIMITS = ("homoclinic", "amplitude_zero", "amplitude_infinite")
-KINDS = BIFURCATIONS + ADMISSIBILITY + LIMITS
-
-
-def key(kind: str, segment: int | None = None, guard: str | None = None) -> str:
-    """The name of one test function, e.g. ``fold``, ``grazing:2``, ``interior_grazing:1:stop``."""
-    return ":".join([kind] + ([str(segment)] if segment is not None else []) + ([guard] if guard else []))
-
-
-def parse(name: str) -> tuple[str, int | None, str | None]:
-    """(kind, segment, guard) of a test-function name made by :func:`key`."""
-    parts = name.split(":", 2)
-    return parts[0], (int(parts[1]) if len(parts) > 1 else None), (parts[2] if len(parts) > 2 else None)
-
 
 def multiplier_tests(mu: np.ndarray) -> dict[str, float]:
     """Period-doubling and Neimark–Sacker test functions from the non-trivial multipliers."""
     mu = np.asarray(mu, dtype=complex)
-    out = {key("period_doubling"): float(np.prod(1.0 + mu).real)}
+    out = {"period_doubling": float(np.prod(1.0 + mu).real)}
     if mu.size >= 2:
         i, j = np.triu_indices(mu.size, 1)
-        out[key("neimark_sacker")] = float(np.prod(mu[i] * mu[j] - 1.0).real)
+        out["neimark_sacker"] = float(np.prod(mu[i] * mu[j] - 1.0).real)
     return out
 
 

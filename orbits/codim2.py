@@ -25,63 +25,178 @@ leaves the region where its orbits exist, and it stops there.
 
 from __future__ import annotations
 
-import time
 from itertools import combinations
 
 import casadi as ca
 import numpy as np
 
 from . import palc
-from .bifurcations import ADMISSIBILITY
 from .branch import Branch, BranchEvent, BranchPoint
-from .continuation import Continuation, _bounds, _Tracer
+from .continuation import Continuation, checked_solver, run_both
 from .errors import ModelError, OrbitNotFound
+from .events import ADMISSIBILITY, TestFunction, user_events
+from .find import verified_orbit
 from .functions import functions_of
 from .numeric import NumericFunction
-from .progress import progress_bar
-from .settings import with_options
-from .shooting import ShootingProblem
+from .orbit import Orbit
+from .problems import OrbitFamily, Problem
+from .settings import interval, with_options
+from .shooting import Shooting, ShootingProblem
 
 CURVE_FORMAT = "orbits.curve/1"
 SUPPORTED = ("grazing", "collapse", "condition", "interior_grazing", "period_doubling", "fold", "neimark_sacker")
 
 
-class Curve(Branch):
-    """A codim-2 curve: points carry both parameters; ``parameters`` = (event's, second); ``kind`` the event."""
+class EventFamily(Problem):
+    """The augmented system of one event in two parameters: u = (z, λ₁, [t*], λ₂), coordinate λ₂.
 
-    def __init__(self, system, kind: str, parameters: tuple[str, str], points: list[BranchPoint], stops: dict[str, str],
-                 events: list[BranchEvent] | None = None):
-        super().__init__(system, parameters[1], points, events or [], stops)
-        self.kind = kind
-        self.parameters = parameters
+    Built from the event's own orbit family (``family``, in λ₁); the test functions watched along the
+    curve are the admissibility margins other than the event's own that are clearly positive at the
+    start (a margin that vanishes with the defining one, as a collapse with its condition, is not).
+    """
+
+    def __init__(self, family: OrbitFamily, kind: str, segment: int | None, guard: str | None, test: str,
+                 second: int, start: BranchPoint, limits: tuple = ()):
+        self.family, self.kind, self.segment, self.guard, self.test = family, kind, segment, guard, test
+        self.system, self.i1, self.i2 = family.system, family.index, second
+        self.parameter = family.system.params.names[second]
+        self.event_parameter = family.parameter
+        problem = family.problem
+        self.nz = problem.nz
+        self.extra = 1 if kind == "interior_grazing" else 0
+        self.fn = problem.cached(("codim2", test, self.i1, second),
+                                 lambda: augmented(problem, kind, segment, guard, self.i1, second))
+        self.base = start.p.copy()
+        size = self.nz + 2 + self.extra
+        self.coordinate = size - 1
+        self.limits = tuple((size - 1 if index == -1 else self.nz, lo, hi, name) for index, lo, hi, name in limits)
+        margins = family.measures(start.z, start.p)[2]
+        self.tests = tuple(t for t in family.tests if t.kind in ADMISSIBILITY and t.name != test
+                           and margins.get(t.name, 0.0) > 1e-8)
+
+    def params(self, u: np.ndarray) -> np.ndarray:
+        p = self.base.copy()
+        p[self.i1], p[self.i2] = u[self.nz], u[-1]
+        return p
+
+    def G(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        out = self.fn(u, self.base)
+        return out[0], out[1]
+
+    def u_of(self, point: BranchPoint) -> np.ndarray:
+        extra = [self.family.exact_interior_maximum(point, self.segment, self.guard)[1]] if self.extra else []
+        return np.concatenate([point.z, [point.p[self.i1]], extra, [point.p[self.i2]]])
+
+    def point(self, c: palc.Corrected) -> BranchPoint:
+        p = self.params(c.u)
+        z = c.u[:self.nz]
+        mu, amplitude, tests = self.family.measures(z, p)
+        return self.family.make_point(z, p, float(c.u[-1]), mu, amplitude, tests, c.residual, c.tangent)
+
+    def refine(self, test: TestFunction, point: BranchPoint) -> float:
+        return self.family.refine(test, point)
+
+    def describe(self, test: TestFunction, point: BranchPoint) -> str:
+        return (f"the {self.kind} curve leaves the admissible region: {self.family.describe(test, point)} at "
+                f"{self.event_parameter} = {point.p[self.i1]:.12g}")
+
+
+class Curve(Branch):
+    """A codim-2 curve: points carry both parameters; ``parameters`` = (event's, second); ``kind`` the
+    event; ``test`` its test function's name (``grazing:2``), ``segment`` and ``guard`` its place."""
+
+    def __init__(self, system, parameter: str, points, events, stops, kind: str = "", event_parameter: str = "",
+                 test: str = "", segment: int | None = None, guard: str | None = None):
+        super().__init__(system, parameter, points, events, stops)
+        self.__dict__.update(kind=kind, parameters=(event_parameter, parameter), test=test, segment=segment,
+                             guard=guard)
 
     def row(self, point: BranchPoint, index: int | None = None) -> dict:
         row = super().row(point, index)
-        row[self.parameters[0]] = float(point.params[self.system.params.index(self.parameters[0])]) \
-            if self.system is not None else point.tests.get(self.parameters[0], np.nan)
+        row[self.parameters[0]] = point.params[self.parameters[0]]
         return row
 
-    def to_dict(self) -> dict:
-        return {**super().to_dict(), "format": CURVE_FORMAT, "kind": self.kind, "parameters": list(self.parameters)}
+    def at(self, value: float) -> Orbit:
+        """The verified orbit on this curve at exactly ``parameters[1]`` = ``value`` (its ``parameters[0]``
+        is then the event's value there: ``curve.at(a).params[curve.parameters[0]]``).
 
-    def plot(self, x: str | None = None, y: str | None = None, ax=None, label: str | None = None):
+        Raises
+        ------
+        ModelError
+            ``value`` lies outside the curve, or the curve has no system.
+        OrbitNotFound
+            the corrector does not converge there.
+        """
+        if self.system is None:
+            raise ModelError("the curve has no system (it was loaded without one)")
+        values = self.values
+        if not (np.isfinite(value) and values.min() <= value <= values.max()):
+            raise ModelError(f"{self.parameter} = {value} lies outside this curve, which covers "
+                             f"[{values.min():.12g}, {values.max():.12g}]; continue it farther first")
+        for a, b in zip(self.points[:-1], self.points[1:]):
+            if min(a.value, b.value) <= value <= max(a.value, b.value):
+                family = OrbitFamily(self.system, a.signature, self.system.params.index(self.parameters[0]), a.p, 1,
+                                     a.nodes)
+                problem = EventFamily(family, self.kind, self.segment, self.guard, self.test,
+                                      self.system.params.index(self.parameter), a)
+                ua, ub = problem.u_of(a), problem.u_of(b)
+                c = palc.at_coordinate(problem.G, ua, ub, ua.size - 1, value, Continuation().steps) \
+                    if a.value != b.value else palc.correct(problem.G, ua, np.eye(ua.size)[-1], Continuation().steps)
+                if c is None:
+                    raise OrbitNotFound(f"the corrector did not converge at {self.parameter} = {value:.12g} on the "
+                                        f"{self.kind} curve", status="corrector")
+                return verified_orbit(family.problem, c.u[:problem.nz], problem.params(c.u), c.residual)
+        raise ModelError(f"{self.parameter} = {value} is not between two points of the curve")
+
+    def to_dict(self) -> dict:
+        return {**super().to_dict(), "format": CURVE_FORMAT, "kind": self.kind, "parameters": list(self.parameters),
+                "test": self.test, "segment": self.segment, "guard": self.guard}
+
+    def plot(self, x: str | None = None, y: str | None = None, ax=None, label: str | None = None, **options):
         """The curve in the plane of its parameters (second on x, the event's on y, by default)."""
         from .plotting import plot_curve
 
-        return plot_curve(self, x=x, y=y, ax=ax, label=label)
+        return plot_curve(self, x=x, y=y, ax=ax, label=label, **options)
 
     def __repr__(self) -> str:
-        return f"Curve({self.kind} in ({', '.join(self.parameters)}): {len(self.points)} points, stops {self.stops})"
+        stops = {k: str(v) for k, v in self.stops.items()}
+        return f"Curve({self.kind} in ({', '.join(self.parameters)}): {len(self.points)} points, stops {stops})"
 
 
 def continue_event(event: BranchEvent, second_parameter: str, bounds: tuple[float, float], *,
                    event_bounds: tuple[float, float] | None = None, settings: Continuation | None = None,
-                   direction: str | int = "both", **options) -> Curve:
-    """Trace ``event`` (grazing, collapse, condition, interior_grazing, period_doubling, fold,
-    neimark_sacker) in its own parameter and ``second_parameter`` within ``bounds`` of the latter
-    (and ``event_bounds`` of the former, if given: a dead-zone cannot be negative)."""
+                   direction: str | int = "both", solver: Shooting | None = None,
+                   events=None, **options) -> Curve:
+    """Trace ``event`` in its own parameter and ``second_parameter``.
+
+    Parameters
+    ----------
+    event : BranchEvent
+        a located grazing, collapse, condition, interior_grazing, period_doubling, fold or neimark_sacker.
+    second_parameter : str
+    bounds : (float, float)
+        of the second parameter.
+    event_bounds : (float, float), optional
+        of the event's own parameter (a dead-zone cannot be negative).
+    settings, direction, solver, events, **options
+        as for :func:`orbits.continuation`.
+
+    Returns
+    -------
+    Curve
+
+    Raises
+    ------
+    ModelError
+        an unsupported or unlocated event, the same parameter twice, bad bounds.
+    OrbitNotFound
+        the event's point does not satisfy its defining system to the corrector's tolerance.
+    """
     if event.kind not in SUPPORTED:
         raise ModelError(f"continue_event traces {list(SUPPORTED)}, not {event.kind!r}")
+    if not event.located:
+        raise ModelError(f"the {event.kind} near {event.parameter} = {event.value:.12g} was not located "
+                         f"({event.detail}); there is no point to continue from")
     if event.system is None:
         raise ModelError("the event carries no system (was the branch loaded without one?)")
     settings = with_options(settings or Continuation(), options)
@@ -89,107 +204,30 @@ def continue_event(event: BranchEvent, second_parameter: str, bounds: tuple[floa
     i1, i2 = system.params.index(event.parameter), system.params.index(second_parameter)
     if i1 == i2:
         raise ModelError("the second parameter must differ from the event's own")
-    limits = [(-1, *_bounds(bounds, point.params[i2], second_parameter), second_parameter)]
+    limits = [(-1, *interval(bounds, point.p[i2], second_parameter), second_parameter)]
     if event_bounds is not None:
-        limits.append((None, *_bounds(event_bounds, point.params[i1], event.parameter), event.parameter))
-    tracer = _Tracer(system, point.signature, i1, point.params, settings.samples, point.nodes)
-    problem = tracer.problem
-    extra = []
-    if event.kind == "interior_grazing":
-        _, t_star = tracer.exact_interior_maximum(point, event.segment, event.guard)
-        extra = [t_star]
-    fn = problem.cached(("codim2", event.test, i1, i2), lambda: _augmented(problem, event, i1, i2))
-    base = point.params.copy()
-
-    def G(u):
-        out = fn(u, base)
-        return out[0], out[1]
-
-    u = np.concatenate([point.z, [point.params[i1]], extra, [point.params[i2]]])
+        limits.append((None, *interval(event_bounds, point.p[i1], event.parameter), event.parameter))
+    family = OrbitFamily(system, point.signature, i1, point.p, settings.samples, point.nodes)
+    problem = EventFamily(family, event.kind, event.segment, event.guard, event.test, i2, point, tuple(limits))
+    u = problem.u_of(point)
     border = np.zeros(u.size)
     border[-1] = 1.0
-    first = palc.correct(G, u, border, settings.steps)
+    first = palc.correct(problem.G, u, border, settings.steps)
     if first is None:
         raise OrbitNotFound(f"the {event.kind} at {event.parameter} = {event.value:.12g} does not satisfy its defining "
                             "system to the corrector's tolerance")
-    dirs = {"both": (+1, -1), 1: (+1,), -1: (-1,)}.get(direction)
-    if dirs is None:
-        raise ModelError(f"direction must be 'both', +1 or -1, got {direction!r}")
-    pieces, stops = {}, {}
-    for d in dirs:
-        t0 = first.tangent if first.tangent[-1] * d >= 0 else -first.tangent
-        pieces[d], stops["forward" if d > 0 else "backward"] = _trace(G, first, t0, limits, settings, tracer, event,
-                                                                       i1, i2, second_parameter)
-    points = list(reversed(pieces.get(-1, [])[1:])) + pieces.get(+1, []) if +1 in pieces else list(reversed(pieces[-1]))
-    return Curve(system, event.kind, (event.parameter, second_parameter), points, stops)
+    start = problem.point(problem.corrected(first.u, direction=1))
+    return run_both(problem, start, settings, direction, checked_solver(solver), user_events(events), Curve, event.kind,
+                    event.parameter, event.test, event.segment, event.guard)
 
 
-def _trace(G, first: palc.Corrected, tangent, limits, settings, tracer: _Tracer, event: BranchEvent, i1: int, i2: int,
-           name: str):
-    nz = tracer.problem.nz
-    limits = [(nz if index is None else first.u.size - 1, lo, hi, label) for index, lo, hi, label in limits]
-    # margins that vanish with the defining one (a collapse coincides with its condition) are not watched
-    start = tracer.measures(first.u[:nz], _params(tracer, first.u, i1, i2))[2]
-    watched = [k for k, v in start.items() if k.split(":")[0] in ADMISSIBILITY and k != event.test and v > 1e-8]
-
-    def point(c: palc.Corrected) -> BranchPoint:
-        p = _params(tracer, c.u, i1, i2)
-        mu, amplitude, tests = tracer.measures(c.u[:nz], p)
-        bp = tracer.make_point(c.u[:nz], p, mu, amplitude, tests, c.residual, c.tangent)
-        bp.value = float(c.u[-1])
-        return bp
-
-    points = [point(first)]
-    marcher = palc.Marcher(G, first.u, tangent, settings.steps)
-    bar = progress_bar(settings.progress, settings.max_points, f"{event.kind} in {name}", "pt")
-    stop = f"reached max_points = {settings.max_points}"
-    started = time.perf_counter()
-    try:
-        while len(points) < settings.max_points:
-            if late := settings.out_of_time(started, len(points)):
-                stop = late
-                break
-            c = marcher.advance()
-            if c is None:
-                stop = f"step fell below ds_min: {marcher.failure}"
-                break
-            past = [(index, lo if c.u[index] < lo else hi, label) for index, lo, hi, label in limits
-                    if not lo <= c.u[index] <= hi]
-            bound = past[0] if past else None
-            if bound is not None:
-                index, value, label = bound
-                c = palc.at_coordinate(G, marcher.u, c.u, index, value, settings.steps)
-                if c is None:
-                    stop = f"could not converge at the bound {label} = {value:g}"
-                    break
-            new = point(c)
-            left = [k for k in watched if points[-1].tests.get(k, 1.0) >= 0 > new.tests.get(k, 1.0) + 1e-10]
-            if left:
-                stop = f"the curve leaves the admissible region near {name} = {new.value:.10g} ({', '.join(left)} < 0)"
-                break
-            marcher.accept(c)
-            points.append(new)
-            bar.update(1)
-            if bound is not None:
-                stop = f"reached the bound {bound[2]} = {bound[1]:g}"
-                break
-    finally:
-        bar.close()
-    return points, stop
-
-
-def _params(tracer: _Tracer, u: np.ndarray, i1: int, i2: int) -> np.ndarray:
-    p = tracer.p.copy()
-    p[i1], p[i2] = u[tracer.problem.nz], u[-1]
-    return p
-
-
-def _augmented(problem: ShootingProblem, event: BranchEvent, i1: int, i2: int) -> NumericFunction:
-    """(u, p_base) ↦ (G(u), DG(u)) of the augmented system of ``event`` (see the module docstring)."""
+def augmented(problem: ShootingProblem, kind: str, k: int | None, guard: str | None, i1: int,
+              i2: int) -> NumericFunction:
+    """(u, p_base) ↦ (G(u), DG(u)) of the augmented system of an event of ``kind`` on segment ``k``
+    (and ``guard``) in parameters i1 (the event's) and i2 (see the module docstring)."""
     sym = problem.sym
     Sym = ca.SX if problem.exact else ca.MX
     extra, equations = [], []
-    kind, k = event.kind, event.segment
     n = problem.n
     if kind == "grazing":
         equations = [sym.rate[k]]
@@ -204,7 +242,7 @@ def _augmented(problem: ShootingProblem, event: BranchEvent, i1: int, i2: int) -
         t = Sym.sym("t_star")
         y, _, _ = fns.flow(mode)(sym.X[k], t, sym.p)
         h, hd = fns.guard_function(mode)(y, sym.p)
-        i = names.index(event.guard)
+        i = names.index(guard)
         extra, equations = [t], [h[i], hd[i]]
     elif kind == "period_doubling":
         equations = [ca.det(Sym.eye(n) + sym.M)]

@@ -1,8 +1,8 @@
 """``orbits reproduce``: run the studies of the founding papers and write one HTML report.
 
-Each study is a script in :mod:`orbits.studies` run in its own process (so a crash or a memory
-blow-up in one does not take the others down, and every study starts from cold caches — the timings
-are honest). It writes its figures, tables, ``summary.md`` and ``claims_NAME.json`` into its folder
+Each study is a module of :mod:`orbits.studies` run in its own process, ``python -m orbits.studies.NAME``
+(so a crash or a memory blow-up in one does not take the others down, and every study starts from cold
+caches — the timings are honest). It writes its figures, tables, ``summary.md`` and ``claims_NAME.json`` into its folder
 under ``out``; the report gathers them into ``out/report.html``: figures embedded as base64 PNG (the
 page opens from disk, by e-mail, without a server), the summaries rendered from Markdown, the
 papers' claims beside what was computed, and the run times. A study that fails is shown as failed,
@@ -80,14 +80,11 @@ def reproduce(out: Path | str = "out", quick: bool = False, only: list[str] | No
 
 
 def _run(study, out: Path, quick: bool) -> Run:
-    import orbits.studies
-
-    script = Path(orbits.studies.__file__).parent / f"{study.name}.py"
     folder = out / study.folder
     folder.mkdir(parents=True, exist_ok=True)
     log = out / "logs" / f"{study.name}.log"
     log.parent.mkdir(parents=True, exist_ok=True)
-    command = [sys.executable, str(script), "--out", str(folder)] + (["--quick"] if quick else [])
+    command = [sys.executable, "-m", f"orbits.studies.{study.name}", "--out", str(folder)] + (["--quick"] if quick else [])
     t0 = time.perf_counter()
     env = {**os.environ, "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", "1")}  # see orbits/__init__
     with open(log, "w") as f:

@@ -51,3 +51,16 @@ def with_options(settings: S, options: dict) -> S:
         raise ModelError(f"unknown option{'s' if len(unknown) > 1 else ''} {unknown} for {type(settings).__name__}; "
                          f"known: {known}")
     return dataclasses.replace(settings, **options)
+
+
+def interval(bounds: Any, value: float, name: str) -> tuple[float, float]:
+    """(low, high) from ``bounds``, finite with low < high and holding ``value`` (the start's ``name``)."""
+    try:
+        lo, hi = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise ModelError(f"bounds must be (low, high), got {bounds!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ModelError(f"bounds must be finite with low < high, got {bounds!r}")
+    if not lo <= value <= hi:
+        raise ModelError(f"the start's {name} = {value} lies outside the bounds ({lo}, {hi})")
+    return lo, hi

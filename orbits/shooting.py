@@ -210,6 +210,11 @@ class ShootingProblem:
         nodes = z[:nn * n].reshape(nn, n)
         return nodes[self.first_node].copy(), z[nn * n:].copy()
 
+    @property
+    def durations_slice(self) -> slice:
+        """Where the durations T_1…T_N sit in z (after the sub-arc start states)."""
+        return slice(self.n_nodes * self.n, None)
+
     def node_states(self, z: np.ndarray) -> list[np.ndarray]:
         """The sub-arc start states of each segment, (nodes[k], n) arrays (the first is the segment's start)."""
         return split_nodes(z, self.nodes, self.n)

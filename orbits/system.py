@@ -157,13 +157,18 @@ class HybridSystem:
         by the SX matrix exponential (:mod:`orbits.expm`) or by the resolvent series of Shen & Wang's
         integral equations (:mod:`orbits.series`). Both are exact to rounding; non-affine modes are
         integrated by CVODES either way, and the simulator keeps SciPy's ``expm``.
+    units : optional ``{state or parameter name: unit}``, e.g. ``{"x": "m", "v": "m/s", "k": "N/m"}``;
+        names without a unit are left out. Only labels: figures name their axes ``"x [m]"`` with them
+        (:mod:`orbits.plotting`); nothing is converted or checked dimensionally.
+    time_unit : optional unit of time, e.g. ``"s"``: labels the period and the durations (``"period [s]"``).
+        A separate argument, not a key of ``units``, so that a state or parameter may be called ``time``.
 
     ``system.states`` and ``system.params`` give the SX symbols (``x, v = system.states``;
     ``system.params.k`` or ``system.params["k"]``).
     """
 
     def __init__(self, states: Sequence[str], params: Mapping[str, float] | None = None, name: str = "system",
-                 affine_flow: str = "expm"):
+                 affine_flow: str = "expm", units: Mapping[str, str] | None = None, time_unit: str | None = None):
         if isinstance(states, str):
             raise ModelError("states must be a sequence of names, e.g. states=('x', 'v'), not one string")
         if len(states) == 0:
@@ -177,6 +182,8 @@ class HybridSystem:
         self.states = SymbolSet(states, "state")
         self.params = SymbolSet(list(params), "parameter")
         self.defaults = {k: finite_number(v, f"default of parameter {k!r}") for k, v in params.items()}
+        self._units = _checked_units(units, self.states.names + self.params.names, name)
+        self._time_unit = _unit_text(time_unit, "time_unit")
         self.modes: dict[str, Mode] = {}
         self.events: dict[str, Event] = {}
         self.transitions: list[Transition] = []
@@ -392,10 +399,53 @@ class HybridSystem:
                                                               [self.x, self.p], [m.region]))
         return np.array(f(np.asarray(x, float), np.asarray(p, float)), dtype=float).ravel()
 
+    @property
+    def units(self) -> dict[str, str]:
+        """``{name: unit}`` of the states and parameters that declare one (a copy; see the class docstring)."""
+        return dict(self._units)
+
+    @property
+    def time_unit(self) -> str:
+        """The unit of time (``""`` when none is declared)."""
+        return self._time_unit
+
+    def unit(self, name: str) -> str:
+        """The unit of state or parameter ``name``; ``""`` when it declares none.
+
+        Raises
+        ------
+        ModelError
+            ``name`` is neither a state nor a parameter.
+        """
+        if name not in self.states.names and name not in self.params.names:
+            raise ModelError(f"{name!r} is neither a state nor a parameter of system {self.name!r}; states: "
+                             f"{list(self.states.names)}, parameters: {list(self.params.names)}")
+        return self._units.get(name, "")
+
     def fingerprint(self) -> dict[str, list[str]]:
         """The names that identify the system's structure (states, parameters, modes, events), kept in saved files."""
         return {"states": list(self.states.names), "params": list(self.params.names), "modes": list(self.modes),
                 "events": list(self.events)}
+
+    def affine_parts(self, mode: str, params: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(A, b) of an affine mode, ẋ = A x + b, at ``params`` (defaults for those not given).
+
+        Returns
+        -------
+        A : (n, n) array
+        b : (n,) array
+
+        Raises
+        ------
+        ModelError
+            the mode is not affine, or a parameter is unknown.
+        """
+        from .functions import functions_of  # functions builds on this module
+
+        if not self.mode(mode).affine:
+            raise ModelError(f"mode {mode!r} of system {self.name!r} is not affine in the states; it has no (A, b)")
+        A, b = functions_of(self).affine_parts(mode)(self.param_values(params))
+        return np.array(A, dtype=float), np.array(b, dtype=float).ravel()
 
     def mode_at(self, x, params: Mapping[str, float] | None = None) -> str:
         """The mode whose declared region (``add_mode(..., region=...)``) holds state ``x``.
@@ -424,7 +474,9 @@ class HybridSystem:
         """
         from .reversal import reversed_system
 
-        return reversed_system(self)
+        rev = reversed_system(self)
+        rev._units, rev._time_unit = dict(self._units), self._time_unit  # same states, parameters and time
+        return rev
 
     def __getstate__(self) -> dict:
         # CasADi SX pickles only inside a pickle context, which also keeps the identity of the symbols
@@ -440,6 +492,8 @@ class HybridSystem:
 
         with ca.global_unpickle_context():
             self.__dict__.update(pickle.loads(state["blob"]))
+        self.__dict__.setdefault("_units", {})  # pickled before systems had units
+        self.__dict__.setdefault("_time_unit", "")
         self.cached = Memo()
 
     def __repr__(self) -> str:
@@ -488,6 +542,31 @@ def as_column(expr, size: int, what: str, allowed: Sequence[ca.SX], owner: str) 
             "build expressions from its states and params"
         )
     return col
+
+
+def _unit_text(unit, what: str) -> str:
+    """A unit as a string ('' for None), or a clear error."""
+    if unit is None:
+        return ""
+    if not isinstance(unit, str):
+        raise ModelError(f"{what} must be a string such as 'm/s', got {unit!r}")
+    return unit.strip()
+
+
+def _checked_units(units: Mapping[str, str] | None, names: Sequence[str], owner: str) -> dict[str, str]:
+    """``units`` checked against the state and parameter ``names``, in their order, without empty units."""
+    if units is None:
+        return {}
+    if not isinstance(units, Mapping):
+        raise ModelError(f"units must be a mapping {{state or parameter name: unit}}, e.g. units={{'x': 'm'}}, "
+                         f"got {units!r}")
+    unknown = [k for k in units if k not in names]
+    if unknown:
+        hint = " (give the unit of time as time_unit=...)" if "time" in unknown else ""
+        raise ModelError(f"units name {unknown}, which are neither states nor parameters of system {owner!r}; "
+                         f"known: {list(names)}{hint}")
+    texts = {k: _unit_text(units[k], f"unit of {k!r}") for k in names if k in units}
+    return {k: v for k, v in texts.items() if v}
 
 
 def finite_number(value, what: str) -> float:

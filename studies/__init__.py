@@ -1,7 +1,8 @@
 """The studies that reproduce the founding papers; ``STUDIES`` lists them for ``orbits reproduce``.
 
-Each study is a script (``python studies/NAME.py [--quick] [--out DIR]``) that writes figures, CSV
-tables, a Markdown summary and ``claims_NAME.json`` (the papers' claims beside what was computed).
+Each study is a module of this package (``python -m orbits.studies.NAME [--quick] [--out DIR]``; the
+studies import each other as ``orbits.studies.NAME``) that writes figures, CSV tables, a Markdown summary
+and ``claims_NAME.json`` (the papers' claims beside what was computed).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Kollár & Stépán: an inverted pendulum balanced through a belt with backlash (continuous time).
 
-    python studies/kollar_stepan.py [--quick] [--out out/kollar_stepan]
+    python -m orbits.studies.kollar_stepan [--quick] [--out out/kollar_stepan]
 
 Writes PNG figures, CSV tables and summary.md. SI units; the laboratory parameter set
 ``orbits.models.kollar_stepan.LAB`` (derived equations, chosen parameters: see the model's docstring).
@@ -28,13 +28,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-from kollar_stepan_smoothed import claims_smoothed, section_smoothed  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
-from study_tools import finish, study_main  # noqa: E402
 
 import orbits  # noqa: E402
-from orbits.functions import functions_of  # noqa: E402
 from orbits.models.kollar_stepan import LAB, P0, hurwitz_stable, kollar_stepan, linear_boundary, zone_of  # noqa: E402
+from orbits.studies.kollar_stepan_smoothed import claims_smoothed, section_smoothed  # noqa: E402
+from orbits.studies.study_tools import finish, study_main  # noqa: E402
 
 SYSTEM = kollar_stepan()
 LINEAR = kollar_stepan(backlash=False, name="kollar_stepan_linear")
@@ -54,7 +53,7 @@ def params(P, D):
 
 def contact_matrix(P, D) -> np.ndarray:
     """A of the system without backlash, ż = A z: also the engaged-belt dynamics about a border equilibrium."""
-    A, _ = functions_of(LINEAR).affine_parts("linear")(LINEAR.param_values(params(P, D)))
+    A, _ = LINEAR.affine_parts("linear", params(P, D))
     return np.asarray(A)
 
 
@@ -137,7 +136,6 @@ NO_CONE = "slowest eigenvalues complex: motions near the border oscillate across
 
 
 def section_equilibria(out: Path) -> list[str]:
-    fns = functions_of(SYSTEM)
     rows, lines = [], ["## 2. Equilibria with backlash", "",
                        "The equilibria are the segment {φ = 0, |Δ| ≤ r0, φ̇ = Δ̇ = 0}: with the belt slack no force reaches "
                        "the cart, and outside the slack zone the affine fields of eq. (6) vanish only at its borders "
@@ -145,7 +143,7 @@ def section_equilibria(out: Path) -> list[str]:
                        "| (P, D) | slack-zone eigenvalues | contact-zone eigenvalues (belt engaged) | from the contact side |",
                        "|---|---|---|---|"]
     for P, D in EXAMPLES + [(0.5, 0.2), (1.0, 0.2)]:
-        A, _ = fns.affine_parts("free")(SYSTEM.param_values(params(P, D)))
+        A, _ = SYSTEM.affine_parts("free", params(P, D))
         lam = np.linalg.eigvals(A)
         contact = contact_eigenvalues(P, D)
         cone = leading_gap(P, D) > 0

@@ -1,6 +1,6 @@
 """Kollár & Stépán, section 4: sampled-data balancing — the delayed stability chart and the chaos question.
 
-    python studies/kollar_stepan_sampled.py [--quick] [--out out/kollar_stepan]
+    python -m orbits.studies.kollar_stepan_sampled [--quick] [--out out/kollar_stepan]
 
 Writes PNG figures, CSV tables and a summary (summary_sampled.md) beside the continuous study's.
 SI units; the laboratory parameters of ``orbits.models.kollar_stepan.LAB``; sampling period τ = 5 ms.
@@ -27,11 +27,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.optimize import brentq, minimize  # noqa: E402
-from study_tools import finish, study_main  # noqa: E402
 
 import orbits  # noqa: E402
 from orbits.maps import affine_input_form, delayed_feedback, zoh  # noqa: E402
 from orbits.models.kollar_stepan import LAB, P0, kollar_stepan, linear_boundary  # noqa: E402
+from orbits.studies.study_tools import finish, study_main  # noqa: E402
 
 TAU = 0.005
 EXAMPLES = [(0.2, 0.05), (5.0, 0.5)]

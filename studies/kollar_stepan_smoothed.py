@@ -36,13 +36,13 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
-from study_tools import finish, label_axes  # noqa: E402
 
 import orbits  # noqa: E402
 from orbits.functions import functions_of  # noqa: E402
 from orbits.models.kollar_stepan import LAB, P0, kollar_stepan  # noqa: E402
 from orbits.models.kollar_stepan_smooth import SIGNATURE, corner_force, corner_zone, kollar_stepan_corner, kollar_stepan_smooth  # noqa: E402
 from orbits.shooting import nodes_for  # noqa: E402
+from orbits.studies.study_tools import finish, label_axes  # noqa: E402
 
 R0 = LAB["r0"]
 D_FIXED, P_FIXED = 0.2, 1.0
@@ -431,7 +431,7 @@ these P [N·m] and this many random starts near the right corner at each."""
 def free_fall_rate() -> float:
     """λ_u, the unstable eigenvalue of the free zone (slack belt, R = 0): the pendulum falling on its
     uncontrolled cart, λ_u = √(6 g (M + m) / (l (4M + m))), the same at every equilibrium of the segment."""
-    A, _ = functions_of(CORNER).affine_parts("free")(CORNER.param_values())
+    A, _ = CORNER.affine_parts("free")
     return float(np.max(np.linalg.eigvals(A).real))
 
 

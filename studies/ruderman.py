@@ -1,6 +1,6 @@
 """Ruderman: integral action with a Coulomb relay — stick–slip convergence, and no limit cycle.
 
-    python studies/ruderman.py [--quick] [--out out/ruderman]
+    python -m orbits.studies.ruderman [--quick] [--out out/ruderman]
 
 Writes PNG figures, CSV tables and summary.md. Units are the paper's (normalised by the mass).
 
@@ -27,11 +27,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
-from ruderman_fourth import claims_fourth_order, section_fourth_order  # noqa: E402
-from study_tools import finish, study_main  # noqa: E402
 
 import orbits  # noqa: E402
 from orbits.models.ruderman import INITIAL_CONDITIONS, PARAMETER_SETS, initial_mode, ruderman, stiction_lines  # noqa: E402
+from orbits.studies.ruderman_fourth import claims_fourth_order, section_fourth_order  # noqa: E402
+from orbits.studies.study_tools import finish, study_main  # noqa: E402
 
 SYSTEM = ruderman()
 """One system for all parameter values (its Functions are built once)."""

@@ -36,10 +36,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-from study_tools import finish  # noqa: E402
 
 import orbits  # noqa: E402
 from orbits.models.ruderman4 import PARAMETER_SETS_4, hurwitz, roots, ruderman4  # noqa: E402
+from orbits.studies.study_tools import finish  # noqa: E402
 
 SYSTEM = ruderman4()
 """One system for all parameter values (its Functions are built once)."""

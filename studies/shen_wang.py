@@ -1,6 +1,6 @@
 """Shen & Wang (NASA CR-51788): hunting of a servo with dry friction and the critical dead-zone.
 
-    python studies/shen_wang.py [--quick] [--out out/shen_wang]
+    python -m orbits.studies.shen_wang [--quick] [--out out/shen_wang]
 
 Writes PNG figures, CSV tables and summary.md. Normalisation: δ = 1 (the excess of static over
 kinetic friction) and β = 1; K = K_v + T_d. Every quantity is reported in units of δ (α/δ, η/δ,
@@ -28,12 +28,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
-from shen_wang_series import claims_series, section_series  # noqa: E402
-from study_tools import finish, label_axes, study_main  # noqa: E402
 
 import orbits  # noqa: E402
-from orbits import palc  # noqa: E402
 from orbits.models.shen_wang import at_rest, shen_wang  # noqa: E402
+from orbits.studies.shen_wang_series import claims_series, section_series  # noqa: E402
+from orbits.studies.study_tools import finish, label_axes, study_main  # noqa: E402
 
 QUIET = dict(progress=False)
 
@@ -117,31 +116,14 @@ def critical_curve(Ti: float = 2.5, K: float = 2.0, starts=(0.05, 0.03, 0.02, 0.
 
 
 def eta_critical_at(cc: CriticalCurve, alphas: np.ndarray) -> np.ndarray:
-    """η_cr at given ramp rates, each corrected onto the augmented grazing system (not interpolated)."""
-    from orbits.codim2 import _augmented  # the curve's own defining system
-
-    curve = cc.curve
-    system = curve.system
-    problem = orbits.shooting_problem(system, curve.points[0].signature, curve.points[0].nodes)
-    i1, i2 = system.params.index("eta"), system.params.index("alpha")
-    k = segment_ending(curve.points[0].signature, "stop")
-    event = orbits.BranchEvent("grazing", "eta", 0.0, curve.points[0], k, None, "", f"grazing:{k}", system)
-    fn = problem.cached(("codim2", event.test, i1, i2), lambda: _augmented(problem, event, i1, i2))
-    base = curve.points[0].params.copy()
-
-    def G(u):
-        return fn(u, base)
-
-    us = np.array([np.concatenate([p.z, [p.params[i1], p.params[i2]]]) for p in curve.points])
-    order = np.argsort(us[:, -1])
-    us = us[order]
+    """η_cr at given ramp rates, each corrected onto the augmented grazing system (``Curve.at``, not
+    interpolated); NaN where the curve does not reach or the corrector fails."""
     out = np.full(len(alphas), np.nan)
-    steps = palc.Steps(tol=1e-12)
     for j, a in enumerate(alphas):
-        i = int(np.clip(np.searchsorted(us[:, -1], a), 1, len(us) - 1))
-        c = palc.at_coordinate(G, us[i - 1], us[i], us.shape[1] - 1, a, steps)
-        if c is not None:
-            out[j] = c.u[-2]
+        try:
+            out[j] = cc.curve.at(float(a)).params["eta"]
+        except orbits.OrbitsError:
+            pass
     return out
 
 

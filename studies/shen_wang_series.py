@@ -34,12 +34,12 @@ import mpmath  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
-from study_tools import finish  # noqa: E402
 
 import orbits  # noqa: E402
 from orbits import series  # noqa: E402
 from orbits.functions import functions_of  # noqa: E402
 from orbits.models.shen_wang import at_rest, shen_wang  # noqa: E402
+from orbits.studies.study_tools import finish  # noqa: E402
 
 U = np.finfo(float).eps / 2
 CYCLE = {"alpha": 0.05, "eta": 0.1}
@@ -54,7 +54,7 @@ SYSTEM = SYSTEMS["expm"]
 # ------------------------------------------------------------------ building blocks
 def parts(mode: str, params: dict) -> tuple[np.ndarray, np.ndarray]:
     """A(p), b(p) of an affine mode of the model."""
-    A, b = functions_of(SYSTEM).affine_parts(mode)(SYSTEM.param_values(params))
+    A, b = SYSTEM.affine_parts(mode, params)
     return np.array(A), np.array(b)
 
 
@@ -330,7 +330,7 @@ def section_orbits(out: Path, quick: bool) -> tuple[list[str], orbits.Branch]:
 def section_deadzone(out: Path, branch: orbits.Branch) -> tuple[list[str], pd.DataFrame]:
     rows = []
     for point in sorted(branch.points, key=lambda q: q.value):
-        P = SYSTEM.param_dict(point.params)
+        P = point.params
         slip = [(s.mode, x, T) for s, x, T in zip(point.signature, point.states, point.durations)
                 if s.mode.startswith("slip")]
         terms = [series.mode_series(SYSTEM, m, x, T, P).terms for m, x, T in slip]

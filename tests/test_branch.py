@@ -18,10 +18,10 @@ def branch():
 
 def test_frame_has_the_columns_users_need(branch):
     f = branch.frame
-    for col in ("eps", "period", "stable", "max_abs_multiplier", "amplitude_x1", "T1", "T2", "signature"):
+    for col in ("eps", "period", "is_stable", "max_abs_multiplier", "amplitude_x1", "T1", "T2", "signature"):
         assert col in f.columns
     assert len(f) == len(branch.points)
-    assert f["stable"].any() and not f["stable"].all()  # the fold separates stable from unstable
+    assert f["is_stable"].any() and not f["is_stable"].all()  # the fold separates stable from unstable
     events = branch.event_frame()
     assert list(events["kind"]) == [e.kind for e in branch.events]
 

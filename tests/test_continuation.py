@@ -239,6 +239,6 @@ def test_continuation_across_the_crossing_to_sliding_change():
     assert len(after) >= 5 and all("slide" in p.signature.modes for p in after)
     for p in after[:: max(1, len(after) // 5)]:
         orbit = p.orbit(s)
-        assert violations(Stepper(s, p.params), p.signature, orbit.transitions, p.states, p.durations) == []
+        assert violations(Stepper(s, p.p), p.signature, orbit.transitions, p.states, p.durations) == []
         sim = orbits.simulate(s, p.states[0], p.signature[0].mode, p.period, params=orbit.params)
         np.testing.assert_allclose(sim.final_state, p.states[0], atol=1e-9)

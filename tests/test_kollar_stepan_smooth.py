@@ -3,8 +3,6 @@ exact piecewise-linear model away from the borders, Routh–Hurwitz for its equi
 for a cycle and its multipliers; for the corner smoothing, its piecewise closed form, the exact model's zone
 fields, the scaling law near a corner, and Radau on a field assembled here from the exact model."""
 
-import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import casadi as ca
@@ -25,9 +23,7 @@ from orbits.models.kollar_stepan_smooth import (
     kollar_stepan_smooth,
     smoothed_force,
 )
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "studies"))
-import kollar_stepan_smoothed as study  # noqa: E402
+from orbits.studies import kollar_stepan_smoothed as study
 
 S, R0, D = LAB["s"], LAB["r0"], 0.2
 

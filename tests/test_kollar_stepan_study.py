@@ -5,9 +5,7 @@ border equilibrium and the cycle (every start re-run by SciPy on the three zone 
 the sympy derivation). Also: the claims table never turns a branch that stopped into a boundary of
 existence, and the sampled-data study's chaos verdict says what was computed."""
 
-import sys
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -16,10 +14,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from orbits.models.kollar_stepan import LAB, P0, characteristic_coefficients, derivation, zone_of
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "studies"))
-import kollar_stepan as study  # noqa: E402
-import kollar_stepan_sampled as sampled  # noqa: E402
+from orbits.studies import kollar_stepan as study
+from orbits.studies import kollar_stepan_sampled as sampled
 
 R0 = LAB["r0"]
 BORDER = np.array([0.0, R0, 0.0, 0.0])

@@ -2,9 +2,6 @@
 phase against eq. (26), the linear return map against the matrix exponential, Appendix B, and the
 answer to 'is there a stick–slip cycle?'."""
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -12,10 +9,7 @@ from scipy.integrate import solve_ivp
 import orbits
 from orbits.functions import functions_of
 from orbits.models.ruderman import INITIAL_CONDITIONS, PARAMETER_SETS, initial_mode, ruderman
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "studies"))
-import ruderman as study  # noqa: E402
+from orbits.studies import ruderman as study
 
 SYSTEM = ruderman()
 

@@ -2,19 +2,13 @@
 against its closed form, the slip against solve_ivp, the degree-1 homogeneity of the same-side return map,
 the square-root growth in a traverse, and find_orbit's answers checked by an independent integrator."""
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 import orbits
 from orbits.models.ruderman4 import PARAMETER_SETS_4, hurwitz, initial_mode, ruderman4
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "studies"))
-import ruderman_fourth as study  # noqa: E402
+from orbits.studies import ruderman_fourth as study
 
 SYSTEM = ruderman4()
 
