@@ -8,7 +8,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import orbits  # noqa: F401  (before any benchmark loads NumPy: single-threaded BLAS, see orbits/_threads.py)
+import orbits  # noqa: F401  (before any benchmark loads NumPy: single-threaded BLAS, see orbits/blas_threads.py)
 
 sys.path.insert(0, str(Path(__file__).parent))
 

@@ -23,11 +23,15 @@ import casadi as ca
 
 from orbits import HybridSystem
 
+UNITS = {"x": "m", "v": "m/s", "m": "kg", "k": "N/m", "c": "N s/m", "Fs": "N", "Fk": "N", "vb": "m/s"}
+"""The units of the module docstring (time in s), declared on the system for figures' axis labels."""
+
 
 def coulomb_belt(m: float = 1.0, k: float = 1.0, c: float = 0.0, Fs: float = 1.5, Fk: float = 1.0,
                  vb: float = 0.5, name: str = "belt") -> HybridSystem:
     """The stick–slip block on a belt (see the module docstring for modes and events)."""
-    sys = HybridSystem(("x", "v"), {"m": m, "k": k, "c": c, "Fs": Fs, "Fk": Fk, "vb": vb}, name=name)
+    sys = HybridSystem(("x", "v"), {"m": m, "k": k, "c": c, "Fs": Fs, "Fk": Fk, "vb": vb}, name=name, units=UNITS,
+                       time_unit="s")
     x, v = sys.states
     p = sys.params
     spring = p.k * x + p.c * v

@@ -39,6 +39,20 @@ from a search over plausible values, so that the paper's section-4 examples are 
 
 PHYSICAL = ("M", "m", "l", "m_m", "r_m", "R_w", "r_w", "g", "s", "K", "r0")
 
+UNITS = {"phi": "rad", "Delta": "m", "dphi": "rad/s", "dDelta": "m/s", "u": "N·m", "theta": "s",
+         "P": "N·m/rad", "D": "N·m·s/rad", "M": "kg", "m": "kg", "l": "m", "m_m": "kg", "r_m": "m", "R_w": "m",
+         "r_w": "m", "g": "m/s²", "s": "N/m", "K": "N·m·s", "r0": "m", "Q": "N·m", "tau": "s", "width": "m"}
+"""SI units of the states and parameters (time in s), for figures' axis labels. The sampled system's state
+``s`` (the stored torque sample, N·m) shares its name with the belt stiffness ``s`` (N/m): there the name
+carries no unit (see :func:`units_of`)."""
+
+
+def units_of(states, params) -> dict[str, str]:
+    """The entries of :data:`UNITS` for these state and parameter names; a name that is both a state and a
+    parameter (the sampled model's ``s``: a torque and a stiffness) is left out."""
+    states, params = set(states), set(params)
+    return {k: v for k, v in UNITS.items() if (k in states) != (k in params)}
+
 
 @lru_cache(maxsize=1)
 def derivation():
@@ -99,7 +113,8 @@ def kollar_stepan(P: float = 1.0, D: float = 0.2, backlash: bool = True, name: s
         raise ValueError(f"control must be 'continuous', 'input' or 'sampled', got {control!r}")
     names = ("phi", "Delta", "dphi", "dDelta") + (("u", "s", "theta") if control == "sampled" else ())
     extra = {"Q": 0.0} if control == "input" else {"tau": tau} if control == "sampled" else {}
-    sys = HybridSystem(names, {"P": P, "D": D, **values, **extra}, name=name)
+    params = {"P": P, "D": D, **values, **extra}
+    sys = HybridSystem(names, params, name=name, units=units_of(names, params), time_unit="s")
     phi, Delta, dphi, dDelta = (sys.states[i] for i in range(4))
     p = sys.params
     symbols, Delta_dd, phi_dd = derivation()
@@ -146,7 +161,7 @@ def linear_matrix(P: float, D: float, **physical) -> np.ndarray:
 
 
 @lru_cache(maxsize=1)
-def _characteristic_polynomial():
+def characteristic_polynomial():
     """The characteristic polynomial of the system without backlash, λ⁴ + c3 λ³ + c2 λ² + c1 λ + c0,
     as a function of (P, D, physical parameters), from the derivation."""
     import sympy as sp
@@ -165,7 +180,7 @@ def _characteristic_polynomial():
 def characteristic_coefficients(P, D, **physical) -> tuple:
     """(c3, c2, c1, c0) of det(λI − A) for the system without backlash (arrays broadcast)."""
     v = {**LAB, **physical}
-    return tuple(_characteristic_polynomial()(P, D, v["s"], *(v[k] for k in ("M", "m", "l", "m_m", "r_m", "R_w", "r_w",
+    return tuple(characteristic_polynomial()(P, D, v["s"], *(v[k] for k in ("M", "m", "l", "m_m", "r_m", "R_w", "r_w",
                                                                            "g", "K"))))
 
 

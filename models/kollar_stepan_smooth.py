@@ -51,7 +51,7 @@ from __future__ import annotations
 import casadi as ca
 
 from orbits import HybridSystem
-from orbits.models.kollar_stepan import LAB, derivation, sympy_to_casadi
+from orbits.models.kollar_stepan import LAB, derivation, sympy_to_casadi, units_of
 
 SIGNATURE = [("smooth", "section")]
 """The signature of a cycle that crosses φ = 0 upwards once per period."""
@@ -81,7 +81,8 @@ def kollar_stepan_smooth(P: float = 1.0, D: float = 0.2, width: float = 1e-4, na
     # continuation needs is taken over all parameters at once, and with more parameters than shooting
     # equations CasADi takes it by adjoint (backward) integration, which this stiff system (the motor
     # damping gives an eigenvalue near −2.7e3 s⁻¹) does not survive; three parameters keep it forward.
-    sys = HybridSystem(("phi", "Delta", "dphi", "dDelta"), {"P": P, "D": D, "width": width}, name=name)
+    sys = HybridSystem(("phi", "Delta", "dphi", "dDelta"), {"P": P, "D": D, "width": width}, name=name,
+                       units=units_of(("phi", "Delta", "dphi", "dDelta"), ("P", "D", "width")), time_unit="s")
     phi, Delta, dphi, dDelta = sys.states
     p = sys.params
     symbols, Delta_dd, phi_dd = derivation()
@@ -142,7 +143,8 @@ def kollar_stepan_corner(P: float = 1.0, D: float = 0.2, width: float = 5e-5, na
     for the same reason: three parameters keep CVODES's parameter sensitivities forward).
     """
     values = {**LAB, **physical}
-    sys = HybridSystem(("phi", "Delta", "dphi", "dDelta"), {"P": P, "D": D, "width": width}, name=name)
+    sys = HybridSystem(("phi", "Delta", "dphi", "dDelta"), {"P": P, "D": D, "width": width}, name=name,
+                       units=units_of(("phi", "Delta", "dphi", "dDelta"), ("P", "D", "width")), time_unit="s")
     phi, Delta, dphi, dDelta = sys.states
     p = sys.params
     s, r0, w = values["s"], values["r0"], p.width

@@ -8,7 +8,7 @@ Model → signature and guess → shooting problem → :class:`Orbit`:
 >>> # orbit = orbits.find_orbit(sys, x0=[...], mode="...")
 """
 
-from . import _threads  # noqa: F401  (first: before NumPy loads its BLAS)
+from . import blas_threads  # noqa: F401  (first: before NumPy loads its BLAS)
 from .branch import Branch, BranchEvent, BranchPoint
 from .census import Box, Census, CensusMeasure, Equilibrium, Outcome, census
 from .charts import Chart, chart

@@ -43,6 +43,11 @@ def enable(on: bool = True, min_instructions: int = 2000, after_calls: int = 300
     os.environ["ORBITS_JIT"] = "1" if on else "0"  # chart workers and study processes follow
 
 
+def current() -> dict:
+    """A copy of the JIT settings (enabled, min_instructions, after_calls) to hand back to :func:`enable`."""
+    return {k: _settings[k] for k in ("enabled", "min_instructions", "after_calls")}
+
+
 def enabled() -> bool:
     return bool(_settings["enabled"]) and not _settings["broken"]
 

@@ -19,10 +19,10 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compil
 @pytest.fixture
 def jit_on(tmp_path, monkeypatch):
     monkeypatch.setenv("ORBITS_JIT_CACHE", str(tmp_path / "cache"))
-    saved = dict(jit._settings)
+    saved = jit.current()
     jit.enable(True, min_instructions=100, after_calls=3)
     yield tmp_path / "cache"
-    jit._settings.update(saved)
+    jit.enable(saved["enabled"], saved["min_instructions"], saved["after_calls"])
     monkeypatch.setenv("ORBITS_JIT", "1" if saved["enabled"] else "0")
 
 
@@ -41,9 +41,9 @@ def test_compiled_equals_the_virtual_machine_bit_for_bit(jit_on):
         vm(*args)
     assert not vm.function.is_a("SXFunction")  # swapped after three calls
     assert list(jit_on.glob("*.so"))
-    jit._settings["enabled"] = False
+    jit.enable(False)
     reference = NumericFunction(flow)
-    jit._settings["enabled"] = True
+    jit.enable(True, min_instructions=100, after_calls=3)
     for _ in range(5):
         args = [rng.random(3), rng.random() * 3, system.param_values() * (0.5 + rng.random())]
         for a, b in zip(vm(*args), reference(*args)):

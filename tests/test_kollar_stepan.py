@@ -18,7 +18,7 @@ SYSTEM = kollar_stepan()
 def test_derived_equations_give_eq_3():
     import sympy as sp
 
-    from orbits.models.kollar_stepan import _characteristic_polynomial  # noqa: F401  (builds from the derivation)
+    from orbits.models.kollar_stepan import characteristic_polynomial  # noqa: F401  (builds from the derivation)
     sy, Delta_dd, phi_dd = derivation()
     P, D, s, lam = sp.symbols("P D s lambda")
     z = sp.symbols("phi Delta dphi dDelta")
