@@ -229,11 +229,12 @@ class Branch:
         return pd.DataFrame([self.row(p, i) for i, p in enumerate(self.points)])
 
     def event_frame(self):
-        """One row per event: kind, parameter value, period there, segment, guard, detail."""
+        """One row per event: kind, parameter value, period and stability there, segment, guard, located, detail."""
         import pandas as pd
 
-        return pd.DataFrame([{"kind": e.kind, self.parameter: e.value, "period": e.point.period, "segment": e.segment,
-                              "guard": e.guard, "detail": e.detail} for e in self.events])
+        return pd.DataFrame([{"kind": e.kind, self.parameter: e.value, "period": e.point.period,
+                              "is_stable": e.point.is_stable, "stability": e.point.stability, "segment": e.segment,
+                              "guard": e.guard, "located": e.located, "detail": e.detail} for e in self.events])
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:

@@ -117,8 +117,10 @@ class Curve(Branch):
         return row
 
     def at(self, value: float) -> Orbit:
-        """The verified orbit on this curve at exactly ``parameters[1]`` = ``value`` (its ``parameters[0]``
-        is then the event's value there: ``curve.at(a).params[curve.parameters[0]]``).
+        """The orbit on this curve at exactly ``parameters[1]`` = ``value`` (its ``parameters[0]`` is then
+        the event's value there: ``curve.at(a).params[curve.parameters[0]]``). Orbits of bifurcation
+        curves are verified densely; those of admissibility curves (grazing, collapse, …) lie on the
+        border of admissibility by definition and are returned as the limit of the admissible ones.
 
         Raises
         ------
@@ -145,7 +147,14 @@ class Curve(Branch):
                 if c is None:
                     raise OrbitNotFound(f"the corrector did not converge at {self.parameter} = {value:.12g} on the "
                                         f"{self.kind} curve", status="corrector")
-                return verified_orbit(family.problem, c.u[:problem.nz], problem.params(c.u), c.residual)
+                z, p = c.u[:problem.nz], problem.params(c.u)
+                if self.kind in ADMISSIBILITY:
+                    # on the border of admissibility by definition (a grazing only touches its guard):
+                    # the limit of the admissible orbits beside it, which the dense check would refuse
+                    states, durations = family.problem.unpack(z)
+                    return Orbit(self.system, a.signature, states, durations, p, c.residual,
+                                 family.problem.node_states(z))
+                return verified_orbit(family.problem, z, p, c.residual)
         raise ModelError(f"{self.parameter} = {value} is not between two points of the curve")
 
     def to_dict(self) -> dict:
