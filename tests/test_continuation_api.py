@@ -3,6 +3,8 @@ independent reference: the damped block on a belt (m = k = Fs = 1, Fk = 0.5, c =
 the belt speed; the grazing from a scalar root-find of the slip phase's velocity maximum in
 ``belt_reference``), the undamped belt's closed form, and the hysteresis relay's fold."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from belt_reference import grazing_belt_speed, grazing_curve_c
@@ -163,7 +165,7 @@ def test_points_events_and_branches_are_frozen(undamped):
     b = orbits.continuation(undamped, "vb", (0.2, 0.4), **QUIET)
     with pytest.raises(AttributeError):
         b.points = ()
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         b.points[0].value = 1.0
     with pytest.raises(TypeError):
         b.stops["forward"] = "x"
