@@ -137,7 +137,7 @@ class ContIterable:
         self.first_amplitude = float(np.max(start.amplitude)) if start.amplitude.size else 1.0
         self.state = ContState(problem, palc.Marcher(problem.G, problem.u_of(start), start.tangent, settings.steps),
                                start, [start])
-        self.rescue_note = "no rescue was tried"
+        self.finder = EventFinder(self.state, settings, user_tests, self.valued, self.first_amplitude)
 
     # ------------------------------------------------------------------ the loop
     def __iter__(self):
@@ -158,7 +158,7 @@ class ContIterable:
                 new, bound = self.cut(c)
                 if new is None:
                     return
-                boundary = self.events_between(state.current, new)
+                boundary = self.finder.events_between(state.current, new)
                 if boundary is not None:
                     if not self.go_beyond(boundary, deadline):
                         return
@@ -269,7 +269,81 @@ class ContIterable:
         state.problem, state.current = problem, self.valued(start)
         state.marcher = palc.Marcher(problem.G, problem.u_of(start), start.tangent, self.settings.steps)
 
-    # ------------------------------------------------------------------ events
+    def go_beyond(self, boundary: BranchEvent, deadline: float | None) -> bool:
+        """End the run at an admissibility event, or change problem past it; False when the run ends."""
+        state, st = self.state, self.settings
+        state.points.append(boundary.point)
+        state.current = boundary.point
+        if state.stop is not None:
+            return False
+        name = state.problem.parameter
+        if boundary.kind == "amplitude_zero":
+            state.stop = Stop("limit", f"amplitude_zero at {name} = {boundary.value:.12g}: {boundary.detail}",
+                              boundary.value)
+            return False
+        if not state.problem.changes_signature:
+            state.stop = Stop("admissibility", f"{boundary.kind} at {name} = {boundary.value:.12g}: {boundary.detail}",
+                              boundary.value)
+            return False
+        if not (st.signature_changes and state.changes < st.max_signature_changes):
+            state.stop = Stop("event", f"{boundary.kind} at {name} = {boundary.value:.12g}: {boundary.detail}",
+                              boundary.value)
+            return False
+        state.changes += 1
+        old = state.problem
+        try:
+            problem, start = old.beyond(boundary, self.solver, deadline)
+        except OrbitsError as exc:
+            state.stop = Stop("event", f"admissibility lost at {name} = {boundary.value:.12g} ({boundary.detail}); no "
+                              f"orbit with a new signature found past it: {exc}", boundary.value)
+            return False
+        self.restart(problem, start)
+        state.events.append(BranchEvent("signature_change", name, start.value, start, boundary.segment, boundary.guard,
+                                        f"{boundary.point.signature} ⇒ {start.signature} (after {boundary.kind})",
+                                        boundary.test, _system(problem)))
+        state.points.append(state.current)
+        return True
+
+    # ------------------------------------------------------------------ stop rules
+    def limits(self) -> bool:
+        """Apply the stop rules (period → ∞, amplitude → 0 or ∞): record the event and stop."""
+        state = self.state
+        name = state.problem.parameter
+        for rule in self.rules:
+            hit = rule.check(state.points, name, self.first_amplitude)
+            if hit is not None:
+                kind, value, detail, message = hit
+                state.events.append(BranchEvent(kind, name, value, state.points[-1], detail=detail,
+                                                system=_system(state.problem)))
+                state.stop = Stop("limit", message, value)
+                return True
+        return False
+
+    def stalled_homoclinic(self) -> Stop | None:
+        """A run that fails after its period has grown several-fold while λ stood still is ending in a
+        homoclinic connection (the orbit's time near the equilibrium diverges): record it."""
+        state = self.state
+        if "homoclinic" not in self.settings.detect or len(state.points) < 3:
+            return None
+        last, first = state.points[-1], state.points[0]
+        values = np.array([p.value for p in state.points[-5:]])
+        if last.period > 4 * first.period and np.ptp(values) <= 1e-6 * max(1.0, abs(last.value)):
+            name = state.problem.parameter
+            value = extrapolate_homoclinic(state.points[-3:])
+            state.events.append(BranchEvent("homoclinic", name, value, last, detail=(
+                f"the period grew from {first.period:.6g} to {last.period:.6g} while {name} converged to "
+                f"{value:.12g}, where the corrector failed: period → ∞"), system=_system(state.problem)))
+            return Stop("limit", f"period → ∞ near {name} = {value:.12g} (the corrector failed there)", value)
+        return None
+
+
+class EventFinder:
+    """Finds, locates and records the events between two points of a run (see the module docstring)."""
+
+    def __init__(self, state: ContState, settings, user_tests: tuple[TestFunction, ...], valued, first_amplitude: float):
+        self.state, self.settings, self.user_tests = state, settings, user_tests
+        self.valued, self.first_amplitude = valued, first_amplitude
+
     def watched(self) -> list[TestFunction]:
         detect = self.settings.detect
         return [t for t in self.state.problem.tests if t.kind in detect] + list(self.user_tests)
@@ -365,73 +439,6 @@ class ContIterable:
         detail = problem.describe(test, p)
         return BranchEvent(test.kind, problem.parameter, p.value, p, test.segment, test.guard, detail, test.name,
                            _system(problem)), ""
-
-    def go_beyond(self, boundary: BranchEvent, deadline: float | None) -> bool:
-        """End the run at an admissibility event, or change problem past it; False when the run ends."""
-        state, st = self.state, self.settings
-        state.points.append(boundary.point)
-        state.current = boundary.point
-        if state.stop is not None:
-            return False
-        name = state.problem.parameter
-        if boundary.kind == "amplitude_zero":
-            state.stop = Stop("limit", f"amplitude_zero at {name} = {boundary.value:.12g}: {boundary.detail}",
-                              boundary.value)
-            return False
-        if not state.problem.changes_signature:
-            state.stop = Stop("admissibility", f"{boundary.kind} at {name} = {boundary.value:.12g}: {boundary.detail}",
-                              boundary.value)
-            return False
-        if not (st.signature_changes and state.changes < st.max_signature_changes):
-            state.stop = Stop("event", f"{boundary.kind} at {name} = {boundary.value:.12g}: {boundary.detail}",
-                              boundary.value)
-            return False
-        state.changes += 1
-        old = state.problem
-        try:
-            problem, start = old.beyond(boundary, self.solver, deadline)
-        except OrbitsError as exc:
-            state.stop = Stop("event", f"admissibility lost at {name} = {boundary.value:.12g} ({boundary.detail}); no "
-                              f"orbit with a new signature found past it: {exc}", boundary.value)
-            return False
-        self.restart(problem, start)
-        state.events.append(BranchEvent("signature_change", name, start.value, start, boundary.segment, boundary.guard,
-                                        f"{boundary.point.signature} ⇒ {start.signature} (after {boundary.kind})",
-                                        boundary.test, _system(problem)))
-        state.points.append(state.current)
-        return True
-
-    # ------------------------------------------------------------------ stop rules
-    def limits(self) -> bool:
-        """Apply the stop rules (period → ∞, amplitude → 0 or ∞): record the event and stop."""
-        state = self.state
-        name = state.problem.parameter
-        for rule in self.rules:
-            hit = rule.check(state.points, name, self.first_amplitude)
-            if hit is not None:
-                kind, value, detail, message = hit
-                state.events.append(BranchEvent(kind, name, value, state.points[-1], detail=detail,
-                                                system=_system(state.problem)))
-                state.stop = Stop("limit", message, value)
-                return True
-        return False
-
-    def stalled_homoclinic(self) -> Stop | None:
-        """A run that fails after its period has grown several-fold while λ stood still is ending in a
-        homoclinic connection (the orbit's time near the equilibrium diverges): record it."""
-        state = self.state
-        if "homoclinic" not in self.settings.detect or len(state.points) < 3:
-            return None
-        last, first = state.points[-1], state.points[0]
-        values = np.array([p.value for p in state.points[-5:]])
-        if last.period > 4 * first.period and np.ptp(values) <= 1e-6 * max(1.0, abs(last.value)):
-            name = state.problem.parameter
-            value = extrapolate_homoclinic(state.points[-3:])
-            state.events.append(BranchEvent("homoclinic", name, value, last, detail=(
-                f"the period grew from {first.period:.6g} to {last.period:.6g} while {name} converged to "
-                f"{value:.12g}, where the corrector failed: period → ∞"), system=_system(state.problem)))
-            return Stop("limit", f"period → ∞ near {name} = {value:.12g} (the corrector failed there)", value)
-        return None
 
 
 class _Unlocated(Exception):
