@@ -328,7 +328,7 @@ def follow_to_end(orbit: orbits.Orbit, P_lin: float) -> tuple[orbits.Branch, dic
     return branch, {"P_end": fit["P"], "mu_end": fit["mu"], "T_end": fit["T"], "T_linear": 2 * np.pi / lam.imag.max(),
                     "P_last": last.value, "a_last": a[-1], "a_first": a[0], "mu_last": leading_multiplier(last),
                     "gap_times_a": (P_lin - last.value) * a[-1], "one_minus_mu_times_a": (1 - leading_multiplier(last)) * a[-1],
-                    "points": len(pts), "stop_high": branch.stops.get("forward", ""),
+                    "points": len(pts), "stop_high": str(branch.stops.get("forward", "")),
                     "mu_max_high": max(leading_multiplier(p) for p in pts),
                     "by_growth": any(e.kind == "amplitude_infinite" for e in branch.events)}
 

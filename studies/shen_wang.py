@@ -225,7 +225,7 @@ def section_critical(out: Path, cases, ds_max: float) -> tuple[list[str], list[C
         at = eta_critical_at(cc, np.array([0.01, 0.03, 0.05, 0.07]))
         cells = " | ".join("-" if not np.isfinite(v) else f"{v:.8f}" for v in at)
         lines.append(f"| {Ti:g} | {K:g} | {cc.alpha_max:.8f} | {cells} | {len(f)} | "
-                     f"{'; '.join(cc.curve.stops.values())} |")
+                     f"{'; '.join(map(str, cc.curve.stops.values()))} |")
     finish(fig, out / "critical_curves.png", ax, "ramp rate α/δ", "critical dead-zone η_cr/δ",
            "No hunting above the curve", legend=True)
     lines += ["", "Each curve is the codim-2 continuation (in α and η) of the grazing c̈(t_f) = 0 of the stop event. "
