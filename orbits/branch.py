@@ -206,6 +206,24 @@ class Branch:
 
         return orbit_at(self, float(value))
 
+    def brackets(self, value: float):
+        """The pairs of consecutive points of one signature whose values bracket ``value``, in branch order
+        (for :meth:`at`); a ModelError when there is no system or ``value`` lies outside the values covered."""
+        what = type(self).__name__.lower()
+        if self.system is None:
+            raise ModelError(f"the {what} has no system (load it with {type(self).__name__}.load(path, system))")
+        values = self.values
+        if not (np.isfinite(value) and values.min() <= value <= values.max()):
+            raise ModelError(f"{self.parameter} = {value} lies outside this {what}, which covers "
+                             f"[{values.min():.12g}, {values.max():.12g}]; continue it farther first")
+        pairs = [(a, b) for a, b in zip(self.points[:-1], self.points[1:])
+                 if min(a.value, b.value) <= value <= max(a.value, b.value) and a.signature == b.signature
+                 and a.nodes == b.nodes]
+        if not pairs:
+            raise ModelError(f"{self.parameter} = {value} falls where the {what} changes signature; ask for a value "
+                             "on either side")
+        return pairs
+
     def row(self, point: BranchPoint, index: int | None = None) -> dict:
         """The frame's row of one point."""
         names = self.system.states.names if self.system is not None else None

@@ -129,33 +129,18 @@ class Curve(Branch):
         OrbitNotFound
             the corrector does not converge there.
         """
-        if self.system is None:
-            raise ModelError("the curve has no system (it was loaded without one)")
-        values = self.values
-        if not (np.isfinite(value) and values.min() <= value <= values.max()):
-            raise ModelError(f"{self.parameter} = {value} lies outside this curve, which covers "
-                             f"[{values.min():.12g}, {values.max():.12g}]; continue it farther first")
-        for a, b in zip(self.points[:-1], self.points[1:]):
-            if min(a.value, b.value) <= value <= max(a.value, b.value):
-                family = OrbitFamily(self.system, a.signature, self.system.params.index(self.parameters[0]), a.p, 1,
-                                     a.nodes)
-                problem = EventFamily(family, self.kind, self.segment, self.guard, self.test,
-                                      self.system.params.index(self.parameter), a)
-                ua, ub = problem.u_of(a), problem.u_of(b)
-                c = palc.at_coordinate(problem.G, ua, ub, ua.size - 1, value, Continuation().steps) \
-                    if a.value != b.value else palc.correct(problem.G, ua, np.eye(ua.size)[-1], Continuation().steps)
-                if c is None:
-                    raise OrbitNotFound(f"the corrector did not converge at {self.parameter} = {value:.12g} on the "
-                                        f"{self.kind} curve", status="corrector")
-                z, p = c.u[:problem.nz], problem.params(c.u)
-                if self.kind in ADMISSIBILITY:
-                    # on the border of admissibility by definition (a grazing only touches its guard):
-                    # the limit of the admissible orbits beside it, which the dense check would refuse
-                    states, durations = family.problem.unpack(z)
-                    return Orbit(self.system, a.signature, states, durations, p, c.residual,
-                                 family.problem.node_states(z))
-                return verified_orbit(family.problem, z, p, c.residual)
-        raise ModelError(f"{self.parameter} = {value} is not between two points of the curve")
+        a, b = self.brackets(value)[0]
+        family = OrbitFamily(self.system, a.signature, self.system.params.index(self.parameters[0]), a.p, 1, a.nodes)
+        problem = EventFamily(family, self.kind, self.segment, self.guard, self.test,
+                              self.system.params.index(self.parameter), a)
+        c = problem.landed(a, b, value)
+        z, p = c.u[:problem.nz], problem.params(c.u)
+        if self.kind in ADMISSIBILITY:
+            # on the border of admissibility by definition (a grazing only touches its guard): the limit of
+            # the admissible orbits beside it, which the dense check would refuse
+            states, durations = family.problem.unpack(z)
+            return Orbit(self.system, a.signature, states, durations, p, c.residual, family.problem.node_states(z))
+        return verified_orbit(family.problem, z, p, c.residual)
 
     def to_dict(self) -> dict:
         return {**super().to_dict(), "format": CURVE_FORMAT, "kind": self.kind, "parameters": list(self.parameters),

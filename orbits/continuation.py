@@ -235,29 +235,10 @@ def switch_branch(event: BranchEvent, bounds: tuple[float, float], *, settings: 
 
 def orbit_at(branch: Branch, value: float) -> Orbit:
     """The verified orbit of ``branch`` at exactly ``branch.parameter`` = ``value`` (see :meth:`Branch.at`)."""
-    if branch.system is None:
-        raise ModelError("the branch has no system (load it with Branch.load(path, system))")
-    values = branch.values
-    if not (np.isfinite(value) and values.min() <= value <= values.max()):
-        raise ModelError(f"{branch.parameter} = {value} lies outside this branch, which covers "
-                         f"[{values.min():.12g}, {values.max():.12g}]; continue it farther first")
-    points = branch.points
-    for a, b in zip(points[:-1], points[1:]):
-        if min(a.value, b.value) <= value <= max(a.value, b.value) and a.signature == b.signature \
-                and a.nodes == b.nodes:
-            family = OrbitFamily(branch.system, a.signature, branch.system.params.index(branch.parameter), a.p, 1,
-                                 a.nodes)
-            ua, ub = family.u_of(a), family.u_of(b)
-            if a.value == b.value:
-                c = palc.correct(family.G, ua, np.eye(ua.size)[-1], Continuation().steps)
-            else:
-                c = palc.at_coordinate(family.G, ua, ub, ua.size - 1, value, Continuation().steps)
-            if c is None:
-                raise OrbitNotFound(f"the corrector did not converge at {branch.parameter} = {value:.12g} between the "
-                                    "branch points around it", status="corrector")
-            return verified_orbit(family.problem, c.u[:-1], family.params(c.u[-1]), c.residual)
-    raise ModelError(f"{branch.parameter} = {value} falls where the branch changes signature; ask for a value on "
-                     "either side")
+    a, b = branch.brackets(value)[0]
+    family = OrbitFamily(branch.system, a.signature, branch.system.params.index(branch.parameter), a.p, 1, a.nodes)
+    c = family.landed(a, b, value)
+    return verified_orbit(family.problem, c.u[:-1], family.params(c.u[-1]), c.residual)
 
 
 def checked_solver(solver: Shooting | None) -> Shooting:

@@ -78,6 +78,17 @@ class Problem:
     def beyond(self, event: BranchEvent, solver: Shooting, deadline: float | None):
         raise OrbitNotFound("this curve does not go on past an admissibility event")
 
+    def landed(self, a: BranchPoint, b: BranchPoint, value: float) -> palc.Corrected:
+        """The curve's point between a and b whose coordinate equals ``value``, corrected to 1e-12."""
+        ua, ub = self.u_of(a), self.u_of(b)
+        steps, k = palc.Steps(), self.coordinate % ua.size
+        c = palc.at_coordinate(self.G, ua, ub, k, value, steps) if a.value != b.value else \
+            palc.correct(self.G, ua, np.eye(ua.size)[k], steps)
+        if c is None:
+            raise OrbitNotFound(f"the corrector did not converge at {self.parameter} = {value:.12g} between the curve's "
+                                "points around it", status="corrector")
+        return c
+
     def corrected(self, u: np.ndarray, previous_tangent: np.ndarray | None = None, index: int | None = None,
                   direction: int = 1) -> palc.Corrected:
         """u as a corrected point: its tangent oriented like ``previous_tangent`` or, without one, with
