@@ -1,14 +1,21 @@
 """The ``orbits`` command line.
 
-    orbits find MODEL [-p name=value ...] [--x0 v1,v2,...] [--mode M] [--json]
-    orbits continue MODEL PARAM LOW HIGH [-p ...] [--signature-changes] [--out FILE] [--plot FILE.png] [--json]
+    orbits find MODEL [-p name=value ...] [--x0 v1,v2,...] [--mode M] [--solver ipopt|newton] [--json]
+    orbits continue MODEL PARAM LOW HIGH [-p ...] [--signature-changes] [--solver S] [--out FILE]
+                    [--plot FILE.png [--multipliers]] [--json]
+    orbits curve MODEL SECOND LOW HIGH (--along PARAM LOW HIGH | --branch FILE) --event INDEX|KIND [--out FILE]
+                    [--plot FILE.png] [--json]
+    orbits switch MODEL LOW HIGH (--along PARAM LOW HIGH | --branch FILE) [--event INDEX] [--out FILE]
+                    [--plot FILE.png [--multipliers]] [--json]
     orbits chart MODEL --x NAME LOW HIGH N --y NAME LOW HIGH N [--measure M] [--workers N | --scheduler ADDR]
     orbits census MODEL [--lo v1,v2,... --hi v1,v2,... -n N] [--workers N | --scheduler ADDR] [--out FILE] [--plot FILE.png]
     orbits reproduce [--quick] [--out DIR]
 
 MODEL is a bundled model's name (``orbits find --list``) or a Python file that defines ``system``
 (a HybridSystem), ``x0`` and ``mode``. ``find`` simulates from x0 until the motion settles onto a
-cycle and solves it exactly; ``continue`` follows that cycle in a parameter; ``chart`` evaluates a
+cycle and solves it exactly; ``continue`` follows that cycle in a parameter; ``curve`` traces an event of
+such a branch (a grazing, fold, period doubling, …) in a second parameter; ``switch`` goes from a period
+doubling onto the branch of the doubled orbit; ``chart`` evaluates a
 measure of the settled cycle over a parameter grid, in parallel; ``census`` searches many starts (forward,
 reverse time, transient near-recurrences, deflation) for every cycle, stable and unstable; ``reproduce`` runs the studies of the
 three founding papers and writes ``out/report.html``.
@@ -21,6 +28,7 @@ import functools
 import importlib.util
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -34,6 +42,7 @@ from .settings import integer, positive
 from .system import HybridSystem
 
 MEASURES = ("period", "stable", "max_multiplier", "exists")
+SOLVERS = ("ipopt", "newton")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,6 +60,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("orbits: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of the output went away (orbits ... --json | head): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout at exit
+        return 141
     except ModelError as exc:
         print(f"orbits: error: {exc}", file=sys.stderr)
         return 2
@@ -84,10 +97,24 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--mode", help="starting mode (default: the model's)")
         p.add_argument("--t-max", type=float, help="longest simulation before giving up on settling")
 
+    def solver_arg(p):
+        p.add_argument("--solver", choices=SOLVERS, help="the shooting solver: ipopt (the default: IPOPT with the "
+                       "admissibility constraints, then Newton polish) or newton (Newton alone: fast, needs a close "
+                       "guess)")
+
+    def source_args(p, what):
+        source = p.add_mutually_exclusive_group(required=True)
+        source.add_argument("--along", nargs=3, metavar=("PARAM", "LOW", "HIGH"),
+                            help=f"continue the settled cycle in PARAM between LOW and HIGH first (as 'continue' "
+                            f"does) and take {what} from that branch")
+        source.add_argument("--branch", metavar="FILE", help=f"take {what} from a branch saved by 'orbits continue "
+                            "MODEL ... --out FILE' (give the same MODEL; -p, --x0 and --mode do not apply)")
+
     find = sub.add_parser("find", help="find the periodic orbit a model settles onto",
                           description="Simulate MODEL from its starting state until it settles onto a cycle, solve "
                           "that cycle's shooting equations to a residual of 1e-12, verify it, and print it.")
     model_args(find)
+    solver_arg(find)
     find.add_argument("--json", action="store_true", help="print the orbit as JSON")
     find.add_argument("--list", action="store_true", help="list the bundled models and exit")
     find.set_defaults(run=_find)
@@ -103,10 +130,55 @@ def _parser() -> argparse.ArgumentParser:
     cont.add_argument("--direction", choices=("both", "+", "-"), default="both")
     cont.add_argument("--signature-changes", action="store_true", help="go on across grazings and collapses")
     cont.add_argument("--max-points", type=int, default=1000)
+    solver_arg(cont)
     cont.add_argument("--out", help="save the branch as OUT.csv and OUT.json")
-    cont.add_argument("--plot", help="save a plot of the period along the branch (PNG)")
+    cont.add_argument("--plot", help="save the figure of the period along the branch (PNG), as branch.plot draws it")
+    cont.add_argument("--multipliers", action="store_true", help="add a panel of |μ_i| and the unit circle to --plot")
     cont.add_argument("--json", action="store_true", help="print the events and stops as JSON")
     cont.set_defaults(run=_continue)
+
+    cur = sub.add_parser("curve", help="trace an event of a branch in a second parameter (codim 2)",
+                         description="Take an event of a branch (continued here with --along, or saved with --branch) "
+                         "and continue it in its own parameter and SECOND, with SECOND between LOW and HIGH: the "
+                         "curve of grazings, collapses, sliding conditions, folds, period doublings or Neimark–Sacker "
+                         "points in the plane of the two parameters.")
+    model_args(cur)
+    cur.add_argument("second", help="the second parameter")
+    cur.add_argument("low", type=float, help="lower bound of the second parameter")
+    cur.add_argument("high", type=float, help="upper bound of the second parameter")
+    source_args(cur, "the event")
+    cur.add_argument("--event", required=True, metavar="INDEX|KIND", help="the event: its index in the branch's list "
+                     "of events (as 'orbits continue' prints it), or a kind or label (grazing, fold, LP, PD, …) for "
+                     "the first of that kind")
+    cur.add_argument("--event-bounds", nargs=2, type=float, metavar=("LOW", "HIGH"),
+                     help="bounds of the event's own parameter along the curve")
+    cur.add_argument("--direction", choices=("both", "+", "-"), default="both")
+    cur.add_argument("--max-points", type=int, default=1000)
+    solver_arg(cur)
+    cur.add_argument("--out", help="save the curve as OUT.csv and OUT.json")
+    cur.add_argument("--plot", help="save the figure of the curve in the plane of its parameters (PNG)")
+    cur.add_argument("--json", action="store_true", help="print the curve's stops and events as JSON")
+    cur.set_defaults(run=_curve)
+
+    sw = sub.add_parser("switch", help="switch at a period doubling onto the branch of the doubled orbit",
+                        description="Take a period-doubling event of a branch (continued here with --along, or saved "
+                        "with --branch), switch onto the branch of the orbit of twice the period that crosses there, "
+                        "and continue it in the same parameter between LOW and HIGH.")
+    model_args(sw)
+    sw.add_argument("low", type=float, help="lower bound of the parameter on the new branch")
+    sw.add_argument("high", type=float, help="upper bound of the parameter on the new branch")
+    source_args(sw, "the period doubling")
+    sw.add_argument("--event", default="period_doubling", metavar="INDEX",
+                    help="the period doubling: its index in the branch's list of events (default: the first period "
+                    "doubling)")
+    sw.add_argument("--signature-changes", action="store_true", help="go on across grazings and collapses")
+    sw.add_argument("--max-points", type=int, default=1000)
+    solver_arg(sw)
+    sw.add_argument("--out", help="save the new branch as OUT.csv and OUT.json")
+    sw.add_argument("--plot", help="save the figure of the period along the new branch (PNG)")
+    sw.add_argument("--multipliers", action="store_true", help="add a panel of |μ_i| and the unit circle to --plot")
+    sw.add_argument("--json", action="store_true", help="print the events and stops as JSON")
+    sw.set_defaults(run=_switch)
 
     ch = sub.add_parser("chart", help="a measure of the settled cycle over a 2-parameter grid, in parallel",
                         description="For every (x, y) of the grid, find the cycle the model settles onto and record a "
@@ -163,7 +235,7 @@ def _find(args) -> int:
             print(f"{b.name:18s} {b.summary}")
         return 0
     system, x0, mode = _start(args)
-    orbit = find_orbit(system, x0=x0, mode=mode, params=_params(args.param), t_max=args.t_max)
+    orbit = find_orbit(system, x0=x0, mode=mode, params=_params(args.param), t_max=args.t_max, solver=_solver(args))
     print(json.dumps(orbit.to_dict(), indent=2) if args.json else _describe(orbit))
     return 0
 
@@ -173,25 +245,130 @@ def _continue(args) -> int:
 
     system, x0, mode = _start(args)
     _check_outputs(args)
-    orbit = find_orbit(system, x0=x0, mode=mode, params=_params(args.param), t_max=args.t_max)
-    direction = {"both": "both", "+": 1, "-": -1}[args.direction]
-    branch = continuation(orbit, args.parameter, (args.low, args.high), direction=direction,
+    solver = _solver(args)
+    orbit = find_orbit(system, x0=x0, mode=mode, params=_params(args.param), t_max=args.t_max, solver=solver)
+    branch = continuation(orbit, args.parameter, (args.low, args.high), direction=_direction(args), solver=solver,
                           signature_changes=args.signature_changes, max_points=args.max_points)
+    _report(branch, args, f"branch in {branch.parameter}: {len(branch.points)} points")
+    return 0
+
+
+def _curve(args) -> int:
+    from .codim2 import continue_event
+
+    system, x0, mode = _start(args)
+    _check_outputs(args)
+    solver = _solver(args)
+    branch = _source(args, system, x0, mode, solver)
+    index, event = _pick_event(branch, args.event)
+    curve = continue_event(event, args.second, (args.low, args.high), event_bounds=args.event_bounds,
+                           direction=_direction(args), solver=solver, max_points=args.max_points)
+    title = (f"{curve.kind} curve in ({', '.join(curve.parameters)}) from the event at {event.parameter} = "
+             f"{event.value:.12g}: {len(curve.points)} points")
+    _report(curve, args, title, {"kind": curve.kind, "parameters": list(curve.parameters),
+                                 "from": _event_dict(event, index)})
+    return 0
+
+
+def _switch(args) -> int:
+    from .continuation import switch_branch
+
+    system, x0, mode = _start(args)
+    _check_outputs(args)
+    solver = _solver(args)
+    branch = _source(args, system, x0, mode, solver)
+    index, event = _pick_event(branch, args.event)
+    if event.kind != "period_doubling":
+        raise ModelError(f"--event {args.event} is the {event.kind} at {event.parameter} = {event.value:.12g}; branch "
+                         f"switching needs a period doubling. {_events_listed(branch)}")
+    doubled = switch_branch(event, (args.low, args.high), solver=solver, signature_changes=args.signature_changes,
+                            max_points=args.max_points)
+    _report(doubled, args, f"branch of the doubled orbit in {doubled.parameter}, from the period doubling at "
+            f"{event.parameter} = {event.value:.12g}: {len(doubled.points)} points",
+            {"from": _event_dict(event, index)})
+    return 0
+
+
+def _source(args, system: HybridSystem, x0, mode, solver):
+    """The branch an event is taken from: continued now (--along PARAM LOW HIGH) or loaded (--branch FILE)."""
+    from .branch import Branch
+    from .continuation import continuation
+
+    if args.branch is not None:
+        given = [flag for flag, value in (("-p", args.param), ("--x0", args.x0), ("--mode", args.mode)) if value]
+        if given:
+            raise ModelError(f"{', '.join(given)} set the start of a fresh branch; with --branch the event's own orbit "
+                             "is the start (drop them, or use --along)")
+        return Branch.load(args.branch, system)
+    name, lo, hi = args.along
+    system.params.index(name)
+    try:
+        low, high = float(lo), float(hi)
+    except ValueError:
+        raise ModelError(f"--along {name}: LOW and HIGH must be numbers, got {lo!r} {hi!r}") from None
+    orbit = find_orbit(system, x0=x0, mode=mode, params=_params(args.param), t_max=args.t_max, solver=solver)
+    return continuation(orbit, name, (low, high), solver=solver, max_points=args.max_points)
+
+
+def _pick_event(branch, spec: str):
+    """(index, event) of the event ``spec`` names: an index into ``branch.events``, or a kind or label (the
+    first such event)."""
+    events = branch.events
+    if spec.isdigit():
+        if int(spec) >= len(events):
+            raise ModelError(f"--event {spec}: no event of that index. {_events_listed(branch)}")
+        return int(spec), events[int(spec)]
+    for i, e in enumerate(events):
+        if spec in (e.kind, e.label):
+            return i, e
+    raise ModelError(f"--event {spec}: the branch has no such event. {_events_listed(branch)}")
+
+
+def _events_listed(branch) -> str:
+    if not branch.events:
+        return f"The branch in {branch.parameter} has no events."
+    return "Its events: " + "; ".join(f"{i} {e.kind} at {branch.parameter} = {e.value:.10g}"
+                                      for i, e in enumerate(branch.events))
+
+
+def _event_dict(e, index: int) -> dict:
+    return {"index": index, "kind": e.kind, "label": e.label, "parameter": e.parameter, "value": e.value,
+            "period": e.point.period, "params": e.point.params, "located": e.located, "segment": e.segment,
+            "guard": e.guard, "detail": e.detail}
+
+
+def _report(branch, args, title: str, extra: dict | None = None) -> None:
+    """Save (--out), draw (--plot) and print (text or --json) a branch or curve."""
     if args.out:
         branch.save(args.out)
     if args.plot:
-        _save_plot(lambda ax: branch.plot("period", ax=ax), args.plot)
+        if hasattr(branch, "parameters"):  # a codim-2 curve, in the plane of its parameters
+            _save_figure(lambda: branch.plot(ax=_new_axes()).figure, args.plot)
+        elif getattr(args, "multipliers", False):
+            _save_figure(lambda: branch.plot("period", multipliers=True)[0], args.plot)
+        else:
+            _save_figure(lambda: branch.plot("period", ax=_new_axes()).figure, args.plot)
     if args.json:
-        print(json.dumps({"parameter": branch.parameter, "points": len(branch.points), "stops": branch.stops,
-                          "events": [{"kind": e.kind, "value": e.value, "period": e.point.period, "detail": e.detail}
-                                     for e in branch.events]}, indent=2))
-    else:
-        print(f"branch in {branch.parameter}: {len(branch.points)} points")
-        for e in branch.events:
-            print(f"  {e.kind:18s} {branch.parameter} = {e.value:.12g}  period {e.point.period:.10g}  {e.detail}")
-        for side, reason in branch.stops.items():
-            print(f"  {side} end: {reason}")
-    return 0
+        print(json.dumps({**(extra or {}), "parameter": branch.parameter, "points": len(branch.points),
+                          "stops": {side: stop.to_dict() for side, stop in branch.stops.items()},
+                          "events": [_event_dict(e, i) for i, e in enumerate(branch.events)]}, indent=2))
+        return
+    print(title)
+    for i, e in enumerate(branch.events):
+        lost = "" if e.located else "  (not located)"
+        print(f"  {i:2d} {e.kind:18s} {e.parameter} = {e.value:.12g}  period {e.point.period:.10g}{lost}  {e.detail}")
+    for side, stop in branch.stops.items():
+        print(f"  {side} end: {stop}")
+
+
+def _direction(args):
+    return {"both": "both", "+": 1, "-": -1}[args.direction]
+
+
+def _solver(args):
+    from .shooting import Shooting
+
+    return None if getattr(args, "solver", None) is None else Shooting(method=args.solver)
 
 
 def _chart(args) -> int:
@@ -354,17 +531,33 @@ def _check_outputs(args) -> None:
 
 
 def _save_plot(draw, path: str) -> None:
+    """Save the figure ``draw(ax)`` draws into one new axes."""
+    _save_figure(lambda: (ax := _new_axes(), draw(ax))[0].figure, path)
+
+
+def _new_axes():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(figsize=(6.5, 4.5))[1]
+
+
+def _save_figure(make, path: str) -> None:
+    """Save the figure ``make()`` returns as ``path`` (PNG) and close it."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     check_writable(path)
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    draw(ax)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    fig = make()
+    try:
+        fig.tight_layout()
+        fig.savefig(path, dpi=130)
+    finally:
+        plt.close(fig)
 
 
 def _params(items: list[str]) -> dict[str, float]:

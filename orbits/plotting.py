@@ -56,8 +56,8 @@ def plot_branch(branch, y: str = "period", ax=None, label: str | None = None, *,
         the branch's name in the legend (in its line colour).
     multipliers : bool or Axes
         True adds a panel below with |μ_i| of every non-trivial multiplier against the parameter
-        (sorted, largest first; log scale when they span more than two decades) and the unit circle
-        |μ| = 1; an Axes draws that panel there instead.
+        (sorted, largest first; log scale, cut to 1e-8 … 1e8, when they span more than two decades) and
+        the unit circle |μ| = 1; an Axes draws that panel there instead.
     legend : bool
         draw the legend of line styles and event kinds.
     color : matplotlib colour, optional
@@ -148,7 +148,10 @@ def _draw(branch, x: str, y: str, ax, label, legend: bool, color, critical: int)
         if style in used:
             entries.setdefault(STYLE_LABELS[style] + suffix,
                                Line2D([], [], color=_DARK, linestyle=STYLES[style], label=STYLE_LABELS[style] + suffix))
-    neutral = [i for i, (s, _) in enumerate(states) if s == "neutral"]
+    at_events = [_u(e.point) for e in branch.events if e.located]
+    neutral = [i for i, (s, _) in enumerate(states) if s == "neutral"  # not under an event's marker
+               and not any(u.size == _u(sequence[i]).size and np.allclose(u, _u(sequence[i]), rtol=0, atol=1e-12)
+                           for u in at_events)]
     if neutral:
         ax.plot(xs[neutral], ys[neutral], linestyle="none", marker="o", ms=5, mfc="white", mec=color, mew=1.2,
                 zorder=2.5)
@@ -268,7 +271,10 @@ def _kind_words(event) -> str:
 
 
 def _label_events(ax, drawn: list) -> None:
-    """One label per group of events within GROUP_PX of each other, moved until no two labels overlap."""
+    """One label per group of events within GROUP_PX of each other, beside its markers; labels that would
+    overlap (each other, other events' markers, labels of branches drawn before) are stacked in the order
+    of their markers, above them (below, when the stack would leave the axes at the top), with a leader
+    line to the markers of a label that had to move."""
     ax.autoscale_view()
     screen = ax.transData.transform(np.array([(ex, ey) for ex, ey, _ in drawn], float))
     groups: list[list[int]] = []
@@ -279,23 +285,63 @@ def _label_events(ax, drawn: list) -> None:
                 break
         else:
             groups.append([i])
-    renderer = _renderer(ax.figure)
-    placed = _placed_labels(ax)
-    offsets = [(5, 5), (5, -13), (-5, 5), (-5, -13)] + [(5, 5 + 11 * k) for k in range(1, 12)]
+    fig = ax.figure
+    renderer = _renderer(fig)
+    frame = ax.get_window_extent(renderer)
+    scale = fig.dpi / 72.0  # pixels per point
+    gap, pad, marker = 3.0 * scale, 6.0 * scale, 4.5 * scale
+    middle = 0.5 * (frame.x0 + frame.x1)
+    obstacles = list(_placed_labels(ax)) + [(x - marker, y - marker, x + marker, y + marker) for x, y in screen]
+    notes = []
     for g in groups:
         events = [drawn[i][2] for i in g]
-        words = list(dict.fromkeys(e.label + ("" if e.located else "?") for e in events))
-        lost = not any(e.located for e in events)
+        text = ", ".join(dict.fromkeys(e.label + ("" if e.located else "?") for e in events))
+        colour = _LOST if not any(e.located for e in events) else "k"
         anchor = (float(np.mean([drawn[i][0] for i in g])), float(np.mean([drawn[i][1] for i in g])))
-        note = ax.annotate(", ".join(words), anchor, textcoords="offset points", xytext=offsets[0], fontsize=8,
-                           color=_LOST if lost else "k", zorder=4)
-        for dx, dy in offsets:
-            note.set_position((dx, dy))
-            note.set_horizontalalignment("left" if dx > 0 else "right")
-            box = _extent(note, renderer)
-            if not any(_overlap(box, other) for other in placed):
-                break
-        placed.append(_extent(note, renderer))
+        at = screen[g].mean(axis=0)
+        side = 1 if at[0] < middle else -1  # the label points into the axes
+        w, h = _text_size(ax, text, renderer, scale)
+        notes.append((text, colour, anchor, at, side, w, h))
+    best = None
+    for above in (True, False):
+        boxes = _stack(notes, obstacles, gap, pad, above)
+        spill = sum(max(0.0, b[3] - frame.y1) + max(0.0, frame.y0 - b[1]) + max(0.0, b[2] - frame.x1)
+                    + max(0.0, frame.x0 - b[0]) for b in boxes)
+        if best is None or spill < best[0]:
+            best = (spill, boxes, above)
+        if spill == 0:
+            break
+    _, boxes, above = best
+    for (text, colour, anchor, at, side, _w, h), box in zip(notes, boxes):
+        home = at[1] + gap if above else at[1] - gap - h
+        moved = abs(box[1] - home) > 1.5 * scale
+        lead = dict(arrowstyle="-", color="0.5", lw=0.6, shrinkA=1, shrinkB=5) if moved else None
+        ax.annotate(text, anchor, xytext=(side * pad / scale, (box[1] - at[1]) / scale), textcoords="offset points",
+                    ha="left" if side > 0 else "right", va="bottom", fontsize=8, color=colour, zorder=4,
+                    arrowprops=lead)
+    _placed_labels(ax).extend(boxes)
+
+
+def _stack(notes: list, obstacles: list, gap: float, pad: float, above: bool) -> list:
+    """Screen boxes (x0, y0, x1, y1) of the labels: each beside its markers, pushed up (or down) past every
+    box in its way, the lowest (highest) first, so that the labels keep the order of their markers."""
+    order = sorted(range(len(notes)), key=lambda i: notes[i][3][1], reverse=not above)
+    boxes: list = [None] * len(notes)
+    done = list(obstacles)
+    for i in order:
+        _, _, _, at, side, w, h = notes[i]
+        x0 = at[0] + pad if side > 0 else at[0] - pad - w
+        y0 = at[1] + gap if above else at[1] - gap - h
+        moved = True
+        while moved:
+            moved = False
+            for b in done:
+                if _overlap((x0, y0, x0 + w, y0 + h), b):
+                    y0 = b[3] + 1.0 if above else b[1] - 1.0 - h
+                    moved = True
+        boxes[i] = (x0, y0, x0 + w, y0 + h)
+        done.append(boxes[i])
+    return boxes
 
 
 def _placed_labels(ax) -> list:
@@ -305,21 +351,18 @@ def _placed_labels(ax) -> list:
 def _renderer(fig):
     try:
         return fig.canvas.get_renderer()
-    except AttributeError:  # a backend without one: estimate the text's size
+    except AttributeError:  # a backend without one: text sizes are estimated
         return None
 
 
-def _extent(note, renderer) -> tuple[float, float, float, float]:
-    """(x0, y0, x1, y1) of a label on the screen, in pixels."""
+def _text_size(ax, text: str, renderer, scale: float) -> tuple[float, float]:
+    """(width, height) in pixels of a label of ``text`` at font size 8."""
     if renderer is not None:
-        b = note.get_window_extent(renderer)
-        return b.x0, b.y0, b.x1, b.y1
-    x0, y0 = note.axes.transData.transform(note.xy)
-    dpi = note.figure.dpi / 72.0
-    dx, dy = (v * dpi for v in note.get_position())
-    w, h = 0.6 * note.get_fontsize() * dpi * len(note.get_text()), note.get_fontsize() * dpi
-    left = x0 + dx if note.get_horizontalalignment() == "left" else x0 + dx - w
-    return left, y0 + dy, left + w, y0 + dy + h
+        t = ax.text(0, 0, text, fontsize=8)
+        b = t.get_window_extent(renderer)
+        t.remove()
+        return b.width, b.height
+    return 0.6 * 8 * scale * len(text), 1.2 * 8 * scale
 
 
 def _overlap(a, b) -> bool:
@@ -352,7 +395,10 @@ def _multiplier_panel(branch, points: list, x: str, ax) -> None:
     ax.annotate("|μ| = 1", (1.0, 1.0), xycoords=("axes fraction", "data"), xytext=(-3, 3), textcoords="offset points",
                 ha="right", fontsize=8)
     low, high = ax.get_ylim()
-    ax.set_ylim(min(low, 0.5 if log else 0.0), max(high, 2.0 if log else 1.1))
+    if log:  # at most 1e-8 … 1e8: a multiplier that blows up (as at a grazing) leaves the panel at the top
+        ax.set_ylim(min(max(low, 1e-8), 0.5), max(min(high, 1e8), 2.0))
+    else:
+        ax.set_ylim(min(low, 0.0), max(high, 1.1))
     ax.set_xlabel(axis_label(branch.system, x))
     ax.set_ylabel("|μ|, largest first" if width > 1 else "|μ|")
     if 1 < width <= 6:

@@ -6,7 +6,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: see orbits
 from hypothesis import HealthCheck, Phase, settings  # noqa: E402
 
 # Property tests: "ci" (the default, seeded and short) and "long" (run by
-# `python -m pytest tests/test_properties.py --hypothesis-profile=long -s`).
+# `python -m pytest -m slow tests/test_properties.py --hypothesis-profile=long -s`; the module is in the slow tier).
 # no shrinking: a failure is reported as drawn (shrinking a slow test takes many minutes), and the tallies
 # count each drawn system once
 _common = dict(deadline=None, database=None, derandomize=True, print_blob=True,

@@ -54,6 +54,7 @@ def test_local_processes_equal_serial():
     assert np.array_equal(serial.values, pooled.values, equal_nan=True)
 
 
+@pytest.mark.slow  # about 40 s: starting a local Dask cluster and 10 000 points twice
 def test_a_100_by_100_chart_on_a_dask_cluster_equals_the_serial_run(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     axes = (("b", np.linspace(0.1, 3.0, 100)), ("c", np.linspace(0.02, 3.0, 100)))

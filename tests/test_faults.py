@@ -122,7 +122,8 @@ def test_continuation_stops_at_its_time_limit(relay):
     branch = orbits.continuation(orbit, "d", (0.5, 50.0), direction=1, time_limit=0.05, max_points=10**7,
                                  ds=1e-6, ds_min=1e-9, ds_max=1e-6, progress=False)
     assert time.perf_counter() - started < 30.0
-    assert any("time limit of 0.05 s reached" in reason for reason in branch.stops.values()), branch.stops
+    assert any(stop.reason == "time_limit" and "time limit of 0.05 s reached" in str(stop)
+               for stop in branch.stops.values()), branch.stops
     assert all(np.isfinite(p.period) for p in branch.points)
     with pytest.raises(orbits.ModelError, match="time_limit .*must be a positive"):
         orbits.continuation(orbit, "d", (0.5, 2.0), time_limit=0.0)
@@ -142,7 +143,8 @@ def test_an_interrupted_save_leaves_the_previous_file(tmp_path):
         k = 0
         while True:
             k += 1
-            b.stops["version"] = str(k)
+            b = orbits.Branch(b.system, b.parameter, b.points, b.events,
+                              {"forward": orbits.Stop("max_points", f"version {k}")})
             b.save({str(target)!r})
     """)
     rng = np.random.default_rng(7)

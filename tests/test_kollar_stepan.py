@@ -63,6 +63,7 @@ def test_cycle_multipliers_with_saltation_against_finite_differences(cycle):
     assert cycle.is_stable
 
 
+@pytest.mark.slow  # about 50 s: a continuation to period 200
 def test_long_period_cycles_near_the_homoclinic_point_are_real(cycle):
     branch = orbits.continuation(cycle, "P", (0.126, 1.0), direction=-1, period_limit=200.0, progress=False)
     h = next(e for e in branch.events if e.kind == "homoclinic")

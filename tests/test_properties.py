@@ -70,6 +70,10 @@ from scipy.optimize import brentq
 import orbits
 from orbits.models.lure import Plant, deadzone_loop, relay_hysteresis_loop, relay_loop, saturation_loop
 
+# about 70 s in the "ci" profile: the slow tier (pytest -m slow); the long profile is
+# pytest -m slow tests/test_properties.py --hypothesis-profile=long -s
+pytestmark = pytest.mark.slow
+
 MODES = {"relay": ("minus", "plus"), "deadzone": ("below", "dead", "above"), "saturation": ("low", "linear", "high"),
          "hysteresis": ("minus", "plus")}
 SECTION_EVENT = {"relay": "up", "deadzone": "up1", "saturation": "up1", "hysteresis": "rise"}
