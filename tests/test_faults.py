@@ -144,7 +144,7 @@ def test_an_interrupted_save_leaves_the_previous_file(tmp_path):
         while True:
             k += 1
             b = orbits.Branch(b.system, b.parameter, b.points, b.events,
-                              {"forward": orbits.Stop("max_points", "version " + str(k))})
+                              {{"forward": orbits.Stop("max_points", "version " + str(k))}})
             b.save({str(target)!r})
     """)
     rng = np.random.default_rng(7)
