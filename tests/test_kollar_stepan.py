@@ -80,5 +80,5 @@ def test_long_period_cycles_near_the_homoclinic_point_are_real(cycle):
     from orbits.simulate import Stepper
     for q in branch.points[::10]:
         o = q.orbit(SYSTEM)
-        assert violations(Stepper(SYSTEM, q.params), q.signature, o.transitions, q.states, q.durations, arcs=o.arcs) == []
+        assert violations(Stepper(SYSTEM, q.p), q.signature, o.transitions, q.states, q.durations, arcs=o.arcs) == []
 
