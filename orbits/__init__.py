@@ -13,7 +13,7 @@ from .branch import Branch, BranchEvent, BranchPoint
 from .census import Box, Census, CensusMeasure, Equilibrium, Outcome, census
 from .charts import Chart, chart
 from .codim2 import Curve, continue_event
-from .continuation import Continuation, continuation, switch_branch
+from .continuation import Continuation, continuation, resume_branch, switch_branch
 from .errors import (
     AdmissibilityError,
     ClusterError,
@@ -89,6 +89,7 @@ __all__ = [
     "continue_cycle",
     "continue_event",
     "continue_period",
+    "resume_branch",
     "delayed_feedback",
     "find_orbit",
     "shooting_problem",
@@ -97,3 +98,7 @@ __all__ = [
     "switch_branch",
     "zoh",
 ]
+
+from . import interrupts
+
+interrupts.install()  # Ctrl-C inside a CasADi call is an interrupt, not a failure of the model (orbits.interrupts)

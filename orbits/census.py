@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from .deflation import deflated_newton, rotations
-from .errors import ModelError, NoCycleFound, OrbitNotFound, OrbitsError
+from .errors import Interrupted, ModelError, NoCycleFound, OrbitNotFound, OrbitsError
 from .files import atomic_write, check_fingerprint, read_saved, result_path
 from .find import refuse_centre, solve_guess, solve_settled, verified_orbit
 from .guess import Guess, default_horizon
@@ -157,6 +157,15 @@ class Census:
     outcomes: tuple[Outcome, ...]
     searched: dict
     notes: tuple[str, ...] = field(default=())
+    surveys: tuple[dict, ...] = field(default=(), repr=False)
+    """Of a partial census only: what each start surveyed gave, by start index, so that a resumed run
+    (``census(..., resume=this)``) adds the other starts and assembles the whole as one run would."""
+
+    @property
+    def is_partial(self) -> bool:
+        """True for the census of an interrupted run: not every start was surveyed, and neither seeds, folds nor
+        deflation were run."""
+        return self.searched.get("surveyed", self.searched["n_starts"]) < self.searched["n_starts"]
 
     @property
     def attracting(self) -> tuple[int, ...]:
@@ -194,6 +203,11 @@ class Census:
         if kinds["centre"]:
             what += (f" ({kinds['centre']} start{'s' if kinds['centre'] != 1 else ''} lie on a centre: a continuum of "
                      "cycles, none isolated)")
+        if self.is_partial:
+            return (f"Partial census of {self.system.name!r} at {self.params} (interrupted): {s['surveyed']} of "
+                    f"{s['starts']} surveyed, forward{' and in reverse time' if s['reverse'] else ''} to t = "
+                    f"{s['t_max']:.6g}, no seeds, folds or deflation; found so far {what} and {len(self.equilibria)} "
+                    f"equilibri{'a' if len(self.equilibria) != 1 else 'um'}; resume it to complete the search.")
         return (f"Census of {self.system.name!r} at {self.params}: {s['starts']}, each simulated to t = "
                 f"{s['t_max']:.6g} forward{' and in reverse time' if s['reverse'] else ''}, with transient "
                 f"near-recurrences, {s['seeds']} user seeds and deflation on {s['deflated']} signature"
@@ -242,7 +256,8 @@ class Census:
                               "lyapunov": list(o.lyapunov) if o.lyapunov else None,
                               "end": None if o.end is None else o.end.tolist(), "end_mode": o.end_mode}
                              for o in self.outcomes],
-                "searched": self.searched, "notes": list(self.notes)}
+                "searched": self.searched, "notes": list(self.notes),
+                "surveys": [_survey_json(r) for r in self.surveys]}
         atomic_write(target, json.dumps(data, default=_jsonable))
         return target
 
@@ -263,8 +278,9 @@ class Census:
                                      o["message"], o["reverse"], tuple(o["lyapunov"]) if o["lyapunov"] else None,
                                      None if o.get("end") is None else np.array(o["end"]), o.get("end_mode"))
                              for o in data["outcomes"])
+            surveys = tuple(_survey_loaded(r) for r in data.get("surveys", ()))
             return cls(system, dict(data["params"]), cycles, sources, equilibria, outcomes, dict(data["searched"]),
-                       tuple(data.get("notes", ())))
+                       tuple(data.get("notes", ())), surveys)
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelError(f"{target} is not a complete census file ({type(exc).__name__}: {exc})") from None
 
@@ -312,7 +328,7 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
            t_max: float | None = None, rtol: float = 1e-7, reverse: bool = True, deflation: bool = True,
            seeds: Sequence[Guess] = (), folds: tuple[str, tuple[float, float]] | None = None,
            solver: Shooting | None = None, workers: int | None = 1, scheduler: str | None = None,
-           progress: bool | None = None) -> Census:
+           progress: bool | None = None, resume: Census | None = None, timeout: float | None = None) -> Census:
     """Search for the periodic orbits of ``system`` from ``starts`` (see the module docstring).
 
     Parameters
@@ -331,6 +347,10 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
     solver : the :class:`Shooting` for cycles reached forward (seeds and reverse cycles use its Newton).
     workers, scheduler, progress : as for :func:`orbits.chart`: 1 serial, None or > 1 local processes,
         ``scheduler="tcp://..."`` a Dask cluster; a progress bar over starts.
+    timeout : seconds to reach the Dask scheduler and find a worker there (default
+        :data:`orbits.jobs.CONNECT_TIMEOUT`).
+    resume : a partial census (an interrupted run's, :attr:`Census.is_partial`) of the same system, starts,
+        parameters, horizon and reverse setting: its starts are not surveyed again.
 
     Returns
     -------
@@ -339,7 +359,11 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
     Raises
     ------
     ModelError
-        Bad starts (wrong size, no region holds a start, an unknown mode), bad options.
+        Bad starts (wrong size, no region holds a start, an unknown mode), bad options, a ``resume`` census of
+        another search.
+    Interrupted
+        Ctrl-C: ``partial`` is the census of the starts surveyed so far (:attr:`Census.is_partial`), assembled
+        without seeds, folds or deflation.
     """
     solver = solver or Shooting()
     if not isinstance(solver, Shooting):
@@ -358,15 +382,35 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
             skipped = list(rev.reversal.skipped)
         except ModelError as exc:
             skipped = [str(exc)]
-    batches = _batches(pairs, workers, scheduler)
-    if workers == 1 and scheduler is None:
-        job = partial(_survey_batch, system, rev, p, horizon, rtol, solver)
+    searched = {"starts": described, "n_starts": len(pairs), "t_max": horizon, "rtol": rtol, "reverse": reverse,
+                "reverse_skipped": skipped, "seeds": len(seeds), "deflated": 0,
+                "folds": None if folds is None else [folds[0], list(folds[1])]}
+    known = _resumed(resume, system, p, pairs, searched)
+    indexed = [(i, x0, mode) for i, (x0, mode) in enumerate(pairs) if i not in known]
+    batches = _batches(indexed, workers, scheduler)
+    if workers == 1 and scheduler is None:  # one start per job, so that an interrupt keeps every start finished
+        job = partial(_survey_batch, system, rev, p, horizon, rtol, solver, solved=[])
     else:  # workers unpickle the systems once per process, not once per batch (each rebuilds its Functions)
         blob = pickle.dumps((system, rev))
         job = partial(_survey_remote, hashlib.sha256(blob).hexdigest(), blob, p, horizon, rtol, solver)
-    results = [r for batch in run_jobs(job, batches, workers=workers, scheduler=scheduler, progress=progress,
-                                      desc=f"census of {system.name}", unit="start", weights=[len(b) for b in batches])
-               for r in batch]
+    try:
+        surveyed = run_jobs(job, batches, workers=workers, scheduler=scheduler, progress=progress,
+                            desc=f"census of {system.name}", unit="start", weights=[len(b) for b in batches],
+                            timeout=timeout)
+    except Interrupted as exc:
+        done = {**known, **{r["index"]: r for batch in exc.partial.values() for r in batch}}
+        results = [done[i] for i in sorted(done)]
+        partial_census = _assembled(system, p, results, (), None, solver, False,
+                                    {**searched, "surveyed": len(results)}, results)
+        raise Interrupted(partial_census, f"interrupted after {len(results)} of {len(pairs)} starts") from None
+    done = {**known, **{r["index"]: r for batch in surveyed for r in batch}}
+    return _assembled(system, p, [done[i] for i in range(len(pairs))], seeds, folds, solver, deflation, searched, ())
+
+
+def _assembled(system: HybridSystem, p: np.ndarray, results: list[dict], seeds: Sequence[Guess], folds, solver: Shooting,
+               deflation: bool, searched: dict, surveys: tuple) -> Census:
+    """The census of the surveyed starts ``results``: their cycles catalogued, seeds solved, folds followed and
+    deflation run, equilibria and outcomes."""
     catalogue = _Catalogue(system, p)
     notes: list[str] = []
     guesses: list[Guess] = list(seeds)
@@ -385,11 +429,32 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
     deflated = _deflate(catalogue, guesses, p, solver, notes) if deflation else 0
     equilibria = _equilibria(system, p, results)
     outcomes = tuple(_outcome(r, catalogue, equilibria) for r in results)
-    searched = {"starts": described, "n_starts": len(pairs), "t_max": horizon, "rtol": rtol, "reverse": reverse,
-                "reverse_skipped": skipped, "seeds": len(seeds), "deflated": deflated,
-                "folds": None if folds is None else [folds[0], list(folds[1])]}
     return Census(system, system.param_dict(p), tuple(catalogue.orbits), tuple(tuple(s) for s in catalogue.sources),
-                  tuple(equilibria), outcomes, searched, tuple(dict.fromkeys(notes)))
+                  tuple(equilibria), outcomes, {**searched, "deflated": deflated}, tuple(dict.fromkeys(notes)),
+                  tuple(surveys))
+
+
+def _resumed(resume: Census | None, system: HybridSystem, p: np.ndarray, pairs: list, searched: dict) -> dict[int, dict]:
+    """{start index: survey} of a partial census being resumed, after checking it is of this very search."""
+    if resume is None:
+        return {}
+    if not isinstance(resume, Census) or not resume.is_partial:
+        raise ModelError("resume must be a partial orbits.Census (an interrupted run's, census.is_partial); "
+                         f"got {'a complete census' if isinstance(resume, Census) else repr(resume)}")
+    if resume.system.fingerprint() != system.fingerprint():
+        raise ModelError(f"the census to resume is of system {resume.system.name!r}, not {system.name!r}")
+    theirs = resume.searched
+    differ = [name for name, mine, saved in (
+        ("parameters", system.param_dict(p), resume.params), ("starts", searched["starts"], theirs["starts"]),
+        ("t_max", searched["t_max"], theirs["t_max"]), ("rtol", searched["rtol"], theirs["rtol"]),
+        ("reverse", searched["reverse"], theirs["reverse"])) if mine != saved]
+    known = {int(r["index"]): r for r in resume.surveys}
+    if not differ and any(i >= len(pairs) or not np.array_equal(pairs[i][0], r["start"]) for i, r in known.items()):
+        differ.append("starts")
+    if differ:
+        raise ModelError(f"the census to resume searched with other {', '.join(differ)}; resume it with the same "
+                         "starts, params, t_max, rtol and reverse")
+    return known
 
 
 # ---------------------------------------------------------------------- starts
@@ -417,12 +482,18 @@ def _starts(system: HybridSystem, starts, params) -> tuple[list[tuple[np.ndarray
     return out, f"{len(out)} given starts"
 
 
+BATCH_MAX = 16
+"""Most starts per job on workers: an interrupt keeps every batch finished, so batches stay small (the systems
+reach each worker process once, see :func:`_survey_remote`; a job costs only its starts and a 10 kB pickle)."""
+
+
 def _batches(pairs: list, workers: int | None, scheduler: str | None) -> list[list]:
-    """Starts grouped so that each job amortises building the system's Functions in its worker."""
+    """Starts grouped so that each job amortises building the system's Functions in its worker (serially, one
+    start per job: the Functions are built once in this process anyway)."""
     if workers == 1 and scheduler is None:
-        return [pairs]
+        return [[pair] for pair in pairs]
     parts = 4 * (workers or os.cpu_count() or 1)
-    size = max(1, -(-len(pairs) // parts))
+    size = max(1, min(BATCH_MAX, -(-len(pairs) // parts)))
     return [pairs[i:i + size] for i in range(0, len(pairs), size)]
 
 
@@ -446,9 +517,12 @@ def _survey_remote(digest: str, blob: bytes, p: np.ndarray, t_max: float, rtol: 
 
 
 def _survey_batch(system: HybridSystem, rev: HybridSystem | None, p: np.ndarray, t_max: float, rtol: float,
-                  solver: Shooting, pairs: list) -> list[dict]:
-    solved: list[Orbit] = []
-    return [_survey_start(system, rev, p, t_max, rtol, solver, x0, mode, solved) for x0, mode in pairs]
+                  solver: Shooting, starts: list, solved: list[Orbit] | None = None) -> list[dict]:
+    """The surveys of ``starts``, (index, x0, mode) triples; ``solved``: the orbits solved so far in this
+    process (shared by a serial run's jobs), whose guesses are not solved again."""
+    solved = [] if solved is None else solved
+    return [{**_survey_start(system, rev, p, t_max, rtol, solver, x0, mode, solved), "index": i}
+            for i, x0, mode in starts]
 
 
 def _survey_start(system, rev, p, t_max, rtol, solver, x0, mode, solved: list[Orbit]) -> dict:
@@ -733,6 +807,28 @@ def _outcome(r: dict, catalogue: _Catalogue, equilibria: list[Equilibrium]) -> O
             equilibrium = int(np.argmin(distances))
     return Outcome(r["start"], r["mode"], kind, cycle, equilibrium, r["message"], r["reverse"], r["lyapunov"],
                    None if end is None else np.asarray(end, float), r.get("limit_mode") or r["final_mode"])
+
+
+SURVEY_ARRAYS = ("start", "final", "limit", "rest")
+"""The survey entries that are states (NumPy arrays, or None)."""
+
+
+def _survey_json(r: dict) -> dict:
+    """A survey (see :func:`_survey_start`) as JSON-able values."""
+    return {**r, "orbits": [(source, (sig, np.asarray(states).tolist(), np.asarray(durations).tolist(), residual,
+                                      [np.asarray(a).tolist() for a in arcs]))
+                            for source, (sig, states, durations, residual, arcs) in r["orbits"]]}
+
+
+def _survey_loaded(d: dict) -> dict:
+    """A survey read back from :func:`_survey_json`'s form, its states NumPy arrays again."""
+    r = {**d, **{k: np.array(d[k], float) for k in SURVEY_ARRAYS if d.get(k) is not None}}
+    r["orbits"] = [(source, (sig, np.array(states, float), np.array(durations, float), float(residual),
+                             [np.array(a, float) for a in arcs]))
+                   for source, (sig, states, durations, residual, arcs) in d["orbits"]]
+    r["lyapunov"] = None if d.get("lyapunov") is None else tuple(d["lyapunov"])
+    r["guesses"] = [tuple(g) for g in d["guesses"]]
+    return r
 
 
 def _jsonable(v):

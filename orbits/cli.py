@@ -58,12 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.run(args)
     except Interrupted as exc:
-        # a continuation's curve so far, its interrupted end marked so (Stop reason "interrupted")
-        if getattr(args, "out", None) and hasattr(exc.partial, "save"):
-            js, _ = exc.partial.save(args.out)
-            print(f"orbits: {exc}; the partial result is saved in {js}", file=sys.stderr)
-        else:
-            print(f"orbits: {exc}", file=sys.stderr)
+        print(f"orbits: {_interrupted(exc, args)}", file=sys.stderr)
         return 130
     except KeyboardInterrupt:
         print("orbits: interrupted", file=sys.stderr)
@@ -87,6 +82,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"orbits: internal error: {type(exc).__name__}: {exc} (run with --debug to see the traceback)",
               file=sys.stderr)
         return 1
+
+
+def _interrupted(exc: Interrupted, args) -> str:
+    """The line for an interrupt: what was interrupted, and where its partial result went (saved with --out, as
+    marked partial: a branch's interrupted end, a chart's rows done, a census's starts surveyed)."""
+    if not hasattr(exc.partial, "save"):
+        return str(exc)
+    if not getattr(args, "out", None):
+        return f"{exc}; nothing saved (give --out to keep the partial result)"
+    saved = exc.partial.save(args.out)
+    path = saved[0] if isinstance(saved, tuple) else saved
+    again = f" (go on with --resume {path})" if hasattr(args, "resume") else ""
+    return f"{exc}; the partial result is saved in {path}{again}"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -151,6 +159,8 @@ def _parser() -> argparse.ArgumentParser:
     cont.add_argument("low", type=float, help="lower bound of the parameter")
     cont.add_argument("high", type=float, help="upper bound of the parameter")
     run_args(cont, "branch", "save the figure of the period along the branch (PNG), as branch.plot draws it")
+    cont.add_argument("--resume", metavar="FILE", help="go on with the interrupted branch saved in FILE (by --out of "
+                      "an interrupted run) from its interrupted ends, within LOW and HIGH")
     cont.set_defaults(run=_continue)
 
     cur = sub.add_parser("curve", help="trace an event of a branch in a second parameter (codim 2)",
@@ -196,9 +206,13 @@ def _parser() -> argparse.ArgumentParser:
     ch.add_argument("--measure", choices=MEASURES, default="period")
     ch.add_argument("--workers", type=int, help="local worker processes (default: all cores; 1 = serial)")
     ch.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    ch.add_argument("--timeout", type=float, help="seconds to reach the scheduler and find a worker there (default "
+                     "10)")
     ch.add_argument("--out", help="save the chart as OUT.csv and OUT.json")
     ch.add_argument("--plot", help="save a picture of the chart (PNG)")
     ch.add_argument("--json", action="store_true", help="print the chart as JSON")
+    ch.add_argument("--resume", metavar="FILE", help="keep the rows of the interrupted chart saved in FILE and "
+                    "compute the rest (the same grid)")
     ch.set_defaults(run=_chart)
 
     cen = sub.add_parser("census", help="every periodic orbit found from many starts, stable and unstable",
@@ -215,10 +229,14 @@ def _parser() -> argparse.ArgumentParser:
     cen.add_argument("--no-reverse", action="store_true", help="do not simulate in reverse time")
     cen.add_argument("--workers", type=int, default=1, help="local worker processes (default 1 = serial)")
     cen.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    cen.add_argument("--timeout", type=float, help="seconds to reach the scheduler and find a worker there (default "
+                     "10)")
     cen.add_argument("--out", help="save the census as OUT.json")
     cen.add_argument("--plot", help="save the phase portrait (PNG) in the first two states, or --axes")
     cen.add_argument("--axes", nargs=2, metavar=("X", "Y"), help="the states of the phase portrait")
     cen.add_argument("--json", action="store_true", help="print the cycles and basin fractions as JSON")
+    cen.add_argument("--resume", metavar="FILE", help="keep the starts of the interrupted census saved in FILE and "
+                     "survey the rest (the same starts and options)")
     cen.set_defaults(run=_census)
 
     rep = sub.add_parser("reproduce", help="run the studies of the three papers and write out/report.html",
@@ -229,6 +247,8 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="out", help="output folder (default: out)")
     rep.add_argument("--only", nargs="*", help="run only these studies (shen_wang ruderman kollar_stepan "
                      "kollar_stepan_sampled); the report covers whatever outputs exist")
+    rep.add_argument("--resume", action="store_true", help="skip the studies that already ran to completion in OUT "
+                     "in the same form (after an interrupted run)")
     rep.set_defaults(run=_reproduce)
     return parser
 
@@ -247,14 +267,23 @@ def _find(args) -> int:
 
 
 def _continue(args) -> int:
-    from .continuation import continuation
+    from .branch import Branch
+    from .continuation import continuation, resume_branch
 
     system, x0, mode = _start(args)
     _check_outputs(args)
     solver = _solver(args)
-    orbit = find_orbit(system, x0=x0, mode=mode, params=_params(args.param), t_max=args.t_max, solver=solver)
-    branch = continuation(orbit, args.parameter, (args.low, args.high), direction=_direction(args), solver=solver,
-                          signature_changes=args.signature_changes, max_points=args.max_points)
+    options = {"solver": solver, "signature_changes": args.signature_changes, "max_points": args.max_points}
+    if args.resume is not None:
+        _no_start_with("--resume", args)
+        branch = Branch.load(args.resume, system)
+        if branch.parameter != args.parameter:
+            raise ModelError(f"--resume {args.resume}: that branch is continued in {branch.parameter!r}, not "
+                             f"{args.parameter!r}")
+        branch = resume_branch(branch, (args.low, args.high), **options)
+    else:
+        orbit = find_orbit(system, x0=x0, mode=mode, params=_params(args.param), t_max=args.t_max, solver=solver)
+        branch = continuation(orbit, args.parameter, (args.low, args.high), direction=_direction(args), **options)
     _report(branch, args, f"branch in {branch.parameter}: {len(branch.points)} points")
     return 0
 
@@ -302,10 +331,7 @@ def _source(args, system: HybridSystem, x0, mode, solver):
     from .continuation import continuation
 
     if args.branch is not None:
-        given = [flag for flag, value in (("-p", args.param), ("--x0", args.x0), ("--mode", args.mode)) if value]
-        if given:
-            raise ModelError(f"{', '.join(given)} set the start of a fresh branch; with --branch the event's own orbit "
-                             "is the start (drop them, or use --along)")
+        _no_start_with("--branch", args, "the event's own orbit is the start (drop them, or use --along)")
         return Branch.load(args.branch, system)
     name, lo, hi = args.along
     system.params.index(name)
@@ -315,6 +341,13 @@ def _source(args, system: HybridSystem, x0, mode, solver):
         raise ModelError(f"--along {name}: LOW and HIGH must be numbers, got {lo!r} {hi!r}") from None
     orbit = find_orbit(system, x0=x0, mode=mode, params=_params(args.param), t_max=args.t_max, solver=solver)
     return continuation(orbit, name, (low, high), solver=solver, max_points=args.max_points)
+
+
+def _no_start_with(flag: str, args, why: str = "the saved branch's ends are the start (drop them)") -> None:
+    """Refuse -p, --x0 and --mode beside an option that takes its start from a file."""
+    given = [name for name, value in (("-p", args.param), ("--x0", args.x0), ("--mode", args.mode)) if value]
+    if given:
+        raise ModelError(f"{', '.join(given)} set the start of a fresh branch; with {flag} {why}")
 
 
 def _pick_event(branch, spec: str):
@@ -405,7 +438,13 @@ def _chart(args) -> int:
         integer(args.workers, "--workers", least=1)
     task = functools.partial(_measure_at, _model_source(args.model), tuple(x0), mode, tuple(sorted(_params(args.param).items())),
                              axes[0][0], axes[1][0], args.measure, args.t_max)
-    result = chart(task, axes[0], axes[1], workers=args.workers, scheduler=args.scheduler, label=args.measure)
+    previous = None
+    if args.resume is not None:
+        from .charts import Chart
+
+        previous = Chart.load(args.resume)
+    result = chart(task, axes[0], axes[1], workers=args.workers, scheduler=args.scheduler, label=args.measure,
+                   resume=previous, timeout=args.timeout)
     if args.out:
         result.save(args.out)
     if args.plot:
@@ -433,8 +472,14 @@ def _census(args) -> int:
         starts = Box(_numbers(args.lo, "--lo"), _numbers(args.hi, "--hi"), args.starts, seed=args.seed)
     else:
         starts = [(x0, mode)]
+    previous = None
+    if args.resume is not None:
+        from .census import Census
+
+        previous = Census.load(args.resume, system)
     result = census(system, starts, params=params, t_max=args.t_max, reverse=not args.no_reverse,
-                    workers=args.workers, scheduler=args.scheduler)
+                    workers=args.workers, scheduler=args.scheduler, resume=previous,
+                    timeout=args.timeout)
     if args.out:
         result.save(args.out)
     if args.plot:
@@ -467,7 +512,7 @@ def _numbers(text: str, what: str) -> list[float]:
 def _reproduce(args) -> int:
     from .report import reproduce
 
-    path = reproduce(Path(args.out), quick=args.quick, only=args.only)
+    path = reproduce(Path(args.out), quick=args.quick, only=args.only, resume=args.resume)
     print(f"report: {path}")
     return 0
 

@@ -178,28 +178,97 @@ def continuation(orbit: Orbit, parameter: str, bounds: tuple[float, float], *, s
 def run_both(problem: Problem, start: BranchPoint, settings: Continuation, direction, solver: Shooting, user_tests,
              build: Callable, *extra) -> Branch:
     """Run the driver from ``start`` in the ``direction``s asked for and join the runs into one result,
-    ``build(system, parameter, points, events, stops, *extra)``; on Ctrl-C, :class:`orbits.errors.Interrupted`
-    carrying the result so far (its interrupted end's stop of reason ``interrupted``)."""
+    ``build(system, parameter, points, events, stops, *extra)`` (see :func:`drive`)."""
     dirs = {"both": (+1, -1), 1: (+1,), -1: (-1,), "+": (+1,), "-": (-1,)}.get(direction)
     if dirs is None:
         raise ModelError(f"direction must be 'both', +1 or -1, got {direction!r}")
-    points, events, stops = [], [], {}
-    for d in dirs:
+    return drive([(d, problem, start) for d in dirs], settings, solver, user_tests, build, extra)
+
+
+def drive(legs: list, settings: Continuation, solver: Shooting, user_tests, build: Callable, extra: tuple = (),
+          so_far: Branch | None = None) -> Branch:
+    """Run the driver on each leg ``(direction, problem, start)`` in turn and join the runs, after the points,
+    events and stops of ``so_far`` when given, into ``build(system, parameter, points, events, stops, *extra)``.
+
+    On Ctrl-C: :class:`orbits.errors.Interrupted` carrying the result so far, the interrupted end's stop of
+    reason ``interrupted``, as are those of the legs not begun (they start from their own start point)."""
+    points, events = (list(so_far.points), list(so_far.events)) if so_far is not None else ([], [])
+    stops = dict(so_far.stops) if so_far is not None else {}
+    problem = legs[0][1]
+    system, parameter = getattr(problem, "system", None), problem.parameter
+    for k, (d, problem, start) in enumerate(legs):
         run = ContIterable(problem, start, settings, d, solver=solver, user_tests=user_tests)
         try:
-            state = run.run()
-        except KeyboardInterrupt:
-            # Ctrl-C: the curve so far, this end marked interrupted, goes with the interrupt to whoever saves it
-            state = run.state
-            state.stop = Stop("interrupted", f"interrupted after {len(state.points)} points at {problem.parameter} = "
+            state, interrupted = run.run(), False
+        except KeyboardInterrupt:  # the curve so far goes with the interrupt to whoever saves it
+            state, interrupted = run.state, True
+            state.stop = Stop("interrupted", f"interrupted after {len(state.points)} points at {parameter} = "
                               f"{state.current.value:.12g}", state.current.value)
-            stops["forward" if d > 0 else "backward"] = state.stop
-            points, events = join(points, events, state, d)
-            raise Interrupted(build(getattr(problem, "system", None), problem.parameter, points, events, stops, *extra),
-                              state.stop.message) from None
-        stops["forward" if d > 0 else "backward"] = state.stop
+        stops[_side(d)] = state.stop
         points, events = join(points, events, state, d)
-    return build(getattr(problem, "system", None), problem.parameter, points, events, stops, *extra)
+        if interrupted:
+            for later, _, begin in legs[k + 1:]:
+                stops[_side(later)] = Stop("interrupted", f"not begun: interrupted before this direction started "
+                                           f"from {parameter} = {begin.value:.12g}", begin.value)
+            raise Interrupted(build(system, parameter, points, events, stops, *extra), state.stop.message) from None
+    return build(system, parameter, points, events, stops, *extra)
+
+
+def _side(d: int) -> str:
+    return "forward" if d > 0 else "backward"
+
+
+def resume_branch(branch: Branch, bounds: tuple[float, float], *, settings: Continuation | None = None,
+                  solver: Shooting | None = None, events: Mapping[str, Callable[[BranchPoint], float]] | None = None,
+                  **options) -> Branch:
+    """Go on with an interrupted continuation: every end of ``branch`` whose stop is ``interrupted`` is continued
+    from that end's point, outwards, and the runs are joined to the branch.
+
+    The end points are corrected again on their signature's shooting equations before the driver starts, so
+    a branch loaded from its file (``Branch.load(path, system)``) resumes as well as the ``partial`` of an
+    :class:`orbits.Interrupted` does. An end not yet begun when the interrupt came is the branch's start,
+    which is its backward end.
+
+    Parameters
+    ----------
+    branch : Branch
+        a branch of a flow (:class:`orbits.HybridSystem`) with at least one interrupted end.
+    bounds : (float, float)
+        bounds of the continued parameter for the runs that resume.
+    settings, solver, events, **options
+        as for :func:`continuation`.
+
+    Returns
+    -------
+    Branch
+        the whole branch, in order of arclength from its backward end, with each resumed end's new stop.
+
+    Raises
+    ------
+    ModelError
+        not a branch of a flow, no interrupted end, an end outside ``bounds``.
+    Interrupted
+        interrupted again: ``partial`` is the branch so far, resumable in its turn.
+    """
+    if not isinstance(branch, Branch) or not isinstance(branch.system, HybridSystem) or not branch.points:
+        raise ModelError("resume_branch continues a Branch of an orbits.HybridSystem with points (an interrupted "
+                         f"continuation's), got {type(branch).__name__}")
+    ends = [side for side in ("forward", "backward") if side in branch.stops and branch.stops[side].reason == "interrupted"]
+    if not ends:
+        raise ModelError("the branch has no interrupted end to resume (its ends: "
+                         + "; ".join(f"{side}: {stop.reason}" for side, stop in branch.stops.items()) + ")")
+    settings = with_options(settings or Continuation(), options)
+    system, parameter = branch.system, branch.parameter
+    index = system.params.index(parameter)
+    legs = []
+    for side in ends:
+        d, end = (+1, branch.points[-1]) if side == "forward" else (-1, branch.points[0])
+        lo, hi = interval(bounds, end.value, parameter)
+        nodes = end.nodes or (1,) * len(end.signature)
+        family = OrbitFamily(system, Signature(list(end.signature)), index, end.p, settings.samples, tuple(nodes),
+                             (lo, hi))
+        legs.append((d, family, family.point(family.corrected(family.u_of(end), end.tangent))))
+    return drive(legs, settings, checked_solver(solver), user_events(events), Branch, so_far=branch)
 
 
 def join(points: list, events: list, state, d: int) -> tuple[list, list]:

@@ -8,11 +8,12 @@ completion, so every execution path gives the same answer.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Mapping, Sequence
+from functools import partial
 from typing import Any
 
-from .errors import ClusterError, ModelError
+from . import interrupts
+from .errors import ClusterError, Interrupted, ModelError
 from .progress import progress_bar
 from .settings import integer, positive
 
@@ -22,7 +23,8 @@ CONNECT_TIMEOUT = 10.0
 
 def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int | None = None, scheduler: str | None = None,
              progress: bool | None = None, desc: str = "jobs", unit: str = "job",
-             weights: Sequence[int] | None = None, timeout: float | None = None) -> list[Any]:
+             weights: Sequence[int] | None = None, timeout: float | None = None,
+             done: Mapping[int, Any] | None = None) -> list[Any]:
     """``[fn(job) for job in jobs]``, computed as asked.
 
     Parameters
@@ -33,6 +35,7 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int | No
     scheduler : ``"tcp://host:port"`` of an existing Dask scheduler (``dask.distributed``); overrides ``workers``.
     progress : a bar (None: only on a terminal); ``weights`` are the bar steps of each job (default 1).
     timeout : seconds to reach the scheduler and find a worker there (default :data:`CONNECT_TIMEOUT`).
+    done : {index: result} of jobs already computed (a resumed run): not run again.
 
     Returns
     -------
@@ -45,34 +48,66 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int | No
         ``workers`` is not a positive integer or None; ``scheduler`` is not an address.
     ClusterError
         The scheduler cannot be reached, is not a Dask scheduler, or has no worker within ``timeout``.
+    Interrupted
+        Ctrl-C: the workers are stopped at once and ``partial`` is {index: result} of the jobs finished.
     """
     if workers is not None:
         integer(workers, "workers", least=1)
     weights = list(weights) if weights is not None else [1] * len(jobs)
-    results: list[Any] = [None] * len(jobs)
+    finished: dict[int, Any] = dict(done or {})
+    todo = [i for i in range(len(jobs)) if i not in finished]
     bar = progress_bar(progress, sum(weights), desc, unit)
+    bar.update(sum(weights[i] for i in finished))
+
+    def record(i: int, result: Any) -> None:
+        finished[i] = result
+        bar.update(weights[i])
+
     try:
         if scheduler is not None:
-            from dask.distributed import as_completed as dask_completed
-
-            with connect(scheduler, timeout) as client:
-                futures = {client.submit(fn, job, pure=False): i for i, job in enumerate(jobs)}
-                for fut in dask_completed(futures):
-                    results[futures[fut]] = fut.result()
-                    bar.update(weights[futures[fut]])
-        elif workers == 1 or len(jobs) <= 1:
-            for i, job in enumerate(jobs):
-                results[i] = fn(job)
-                bar.update(weights[i])
+            _on_dask(fn, jobs, todo, scheduler, timeout, record)
+        elif workers == 1 or len(todo) <= 1:
+            for i in todo:
+                record(i, fn(jobs[i]))
         else:
-            with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
-                futures = {pool.submit(fn, job): i for i, job in enumerate(jobs)}
-                for fut in as_completed(futures):
-                    results[futures[fut]] = fut.result()
-                    bar.update(weights[futures[fut]])
+            _on_processes(fn, jobs, todo, workers or os.cpu_count() or 1, record)
+    except KeyboardInterrupt:
+        raise Interrupted(finished, f"interrupted after {len(finished)} of {len(jobs)} {unit}s") from None
     finally:
         bar.close()
-    return results
+    return [finished[i] for i in range(len(jobs))]
+
+
+def _indexed(fn: Callable[[Any], Any], item: tuple[int, Any]) -> tuple[int, Any]:
+    return item[0], fn(item[1])
+
+
+def _on_processes(fn, jobs, todo, workers: int, record) -> None:
+    """The jobs ``todo`` on a pool of ``workers`` processes that ignore SIGINT; on Ctrl-C (or any error) the
+    pool is terminated at once rather than left to finish the jobs it holds."""
+    import multiprocessing
+
+    pool = multiprocessing.Pool(min(workers, len(todo)), initializer=interrupts.ignore_in_worker)
+    try:
+        for i, result in pool.imap_unordered(partial(_indexed, fn), [(i, jobs[i]) for i in todo]):
+            record(i, result)
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+
+
+def _on_dask(fn, jobs, todo, scheduler: str, timeout: float | None, record) -> None:
+    from dask.distributed import as_completed as dask_completed
+
+    with connect(scheduler, timeout) as client:
+        futures = {client.submit(fn, jobs[i], pure=False): i for i in todo}
+        try:
+            for fut in dask_completed(futures):
+                record(futures[fut], fut.result())
+        except BaseException:
+            client.cancel(list(futures))
+            raise
 
 
 def connect(address: str, timeout: float | None = None):

@@ -12,7 +12,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from . import jit
+from . import interrupts, jit
 from .errors import SimulationError
 
 
@@ -55,10 +55,13 @@ class NumericFunction:
             self._countdown -= 1
             if not self._countdown:  # hot: swap in compiled C (same buffers, same results)
                 self._bind(jit.compiled(self._source))
+        interrupts.shield()
         try:
             self._trigger()
         except RuntimeError as exc:
             raise self._failure(exc) from None
+        finally:
+            interrupts.unshield()
         return tuple(r.reshape(s, order="F").copy() for r, s in zip(self._res, self._shapes))
 
 

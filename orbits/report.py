@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from .errors import ModelError, OrbitsError
+from .errors import Interrupted, ModelError, OrbitsError
 from .files import atomic_write
 from .progress import progress_bar
 
@@ -41,13 +41,40 @@ class Run:
     log: str
 
 
+INTERRUPTED = 130
+"""The exit code recorded for a study stopped by Ctrl-C (the shell's 128 + SIGINT)."""
+
+
 def reproduce(out: Path | str = "out", quick: bool = False, only: list[str] | None = None,
-              progress: bool | None = None) -> Path:
+              progress: bool | None = None, resume: bool = False) -> Path:
     """Run the studies (all, or those named in ``only``) into ``out/<folder>`` and write ``out/report.html``.
 
     The report covers every study whose outputs exist in ``out``, including ones run earlier, so
-    ``only`` re-runs a part and refreshes the report. Raises :class:`OrbitsError` (after writing
-    the report) if a study failed.
+    ``only`` re-runs a part and refreshes the report.
+
+    Parameters
+    ----------
+    out : the output folder.
+    quick : the studies' short forms.
+    only : names of the studies to run (default: all).
+    progress : a bar over studies (None: only on a terminal).
+    resume : skip the chosen studies that already ran to completion into ``out`` in the same form (``quick``),
+        as an interrupted run leaves them.
+
+    Returns
+    -------
+    Path
+        the report.
+
+    Raises
+    ------
+    ModelError
+        an unknown study name.
+    OrbitsError
+        a study failed (raised after writing the report).
+    Interrupted
+        Ctrl-C: the study running is stopped and recorded as interrupted, the report of what exists is
+        written, and ``partial`` is its path.
     """
     from orbits.studies import STUDIES
 
@@ -59,24 +86,41 @@ def reproduce(out: Path | str = "out", quick: bool = False, only: list[str] | No
         raise ModelError(f"unknown studies {unknown}; the studies are {names}")
     out.mkdir(parents=True, exist_ok=True)
     runs = _load_runs(out)
+    if resume:
+        chosen = [s for s in chosen if not (s.name in runs and runs[s.name].returncode == 0
+                                            and runs[s.name].quick == quick)]
     bar = progress_bar(progress, len(chosen), "studies", "study")
+    path = out / "report.html"
     try:
         for study in chosen:
-            runs[study.name] = _run(study, out, quick)
-            r = runs[study.name]
-            print(f"  {study.name:24s} {'ok' if r.returncode == 0 else 'FAILED':7s} {r.seconds:8.1f} s   log {r.log}",
-                  file=sys.stderr)
+            r = runs[study.name] = _run(study, out, quick)
+            print(f"  {study.name:24s} {_verdict(r.returncode):11s} {r.seconds:8.1f} s   log {r.log}", file=sys.stderr)
             bar.update()
+            if r.returncode == INTERRUPTED:
+                raise KeyboardInterrupt
+    except KeyboardInterrupt:
+        _write_report(out, runs, path)
+        raise Interrupted(path, f"interrupted during the study {study.name}; the report of what ran is {path} "
+                          "(go on with orbits reproduce --resume)") from None
     finally:
         bar.close()
-    atomic_write(out / TIMINGS, json.dumps({k: vars(v) for k, v in runs.items()}, indent=1))
-    path = out / "report.html"
-    atomic_write(path, render(out, STUDIES, runs))
+    _write_report(out, runs, path)
     failed = [s.name for s in chosen if runs[s.name].returncode != 0]
     if failed:
         raise OrbitsError(f"studies {failed} failed (their logs: {[runs[n].log for n in failed]}); "
                           f"the report {path} shows what they left")
     return path
+
+
+def _verdict(code: int) -> str:
+    return "ok" if code == 0 else "interrupted" if code == INTERRUPTED else "FAILED"
+
+
+def _write_report(out: Path, runs: dict, path: Path) -> None:
+    from orbits.studies import STUDIES
+
+    atomic_write(out / TIMINGS, json.dumps({k: vars(v) for k, v in runs.items()}, indent=1))
+    atomic_write(path, render(out, STUDIES, runs))
 
 
 def _run(study, out: Path, quick: bool) -> Run:
@@ -88,7 +132,10 @@ def _run(study, out: Path, quick: bool) -> Run:
     t0 = time.perf_counter()
     env = {**os.environ, "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", "1")}  # see orbits/__init__
     with open(log, "w") as f:
-        code = subprocess.run(command, stdout=f, stderr=subprocess.STDOUT, env=env).returncode
+        try:
+            code = subprocess.run(command, stdout=f, stderr=subprocess.STDOUT, env=env).returncode
+        except KeyboardInterrupt:  # subprocess.run has killed the study; what it wrote so far stays
+            code = INTERRUPTED
     return Run(study.name, code, time.perf_counter() - t0, quick, str(log))
 
 
@@ -120,7 +167,7 @@ def render(out: Path, studies, runs: dict[str, Run]) -> str:
                         "</div>")
         body.append("</section>")
     rows = "".join(f"<tr><td>{html.escape(r.name)}</td><td>{'quick' if r.quick else 'full'}</td>"
-                   f"<td class='num'>{r.seconds:.1f}</td><td>{'ok' if r.returncode == 0 else 'failed'}</td></tr>"
+                   f"<td class='num'>{r.seconds:.1f}</td><td>{_verdict(r.returncode).lower()}</td></tr>"
                    for r in runs.values())
     versions = _versions()
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
@@ -150,7 +197,8 @@ def _status(run: Run | None, summary: Path) -> str:
     tail = ""
     if Path(run.log).exists():
         tail = "\n".join(Path(run.log).read_text(errors="replace").splitlines()[-25:])
-    return (f'<p class="failed">FAILED (exit code {run.returncode}) after {run.seconds:.1f} s, {form}. '
+    what = "INTERRUPTED (Ctrl-C)" if run.returncode == INTERRUPTED else f"FAILED (exit code {run.returncode})"
+    return (f'<p class="failed">{what} after {run.seconds:.1f} s, {form}. '
             f'End of the log <code>{html.escape(run.log)}</code>:</p><pre>{html.escape(tail)}</pre>')
 
 

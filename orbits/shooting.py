@@ -33,7 +33,7 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
-from . import settings
+from . import interrupts, settings
 from .errors import ModelError, OrbitNotFound, SimulationError
 from .flows import INTEGRATOR_RESIDUAL_FLOOR
 from .functions import functions_of
@@ -428,10 +428,13 @@ class ShootingProblem:
         lbx = np.concatenate([np.full(self.n_nodes * self.n, -np.inf), np.zeros(self.N)])
         x0 = z0 / S.z
         x0[self.n_nodes * self.n:] = np.maximum(x0[self.n_nodes * self.n:], 0.0)
+        interrupts.shield()
         try:
             sol = nlp.solver(x0=x0, p=np.concatenate([p, S.z, dg]), lbx=lbx, ubx=np.inf, lbg=lbg, ubg=ubg)
         except RuntimeError as exc:
             raise OrbitNotFound(f"IPOPT could not run: {_first_line(exc)}", status="evaluation") from None
+        finally:
+            interrupts.unshield()
         stats = nlp.solver.stats()
         status = stats.get("return_status", "unknown")
         z = np.array(sol["x"], dtype=float).ravel() * S.z

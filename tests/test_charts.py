@@ -4,6 +4,8 @@ for point; the values are checked against an independent solve_ivp computation."
 from __future__ import annotations
 
 import functools
+import socket
+import time
 
 import numpy as np
 import pytest
@@ -68,3 +70,35 @@ def test_a_100_by_100_chart_on_a_dask_cluster_equals_the_serial_run(tmp_path):
     serial.save(tmp_path / "chart")
     back = orbits.Chart.load(tmp_path / "chart")
     assert np.array_equal(back.values, serial.values, equal_nan=True)
+
+
+def test_a_scheduler_with_no_workers_is_a_cluster_error_within_the_timeout():
+    distributed = pytest.importorskip("dask.distributed")
+    from orbits.jobs import run_jobs
+
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
+        started = time.perf_counter()
+        with pytest.raises(orbits.ClusterError, match="has no workers"):
+            run_jobs(abs, [1, 2], scheduler=cluster.scheduler_address, timeout=1.0)
+        assert time.perf_counter() - started < 30  # a hang check: the timeout is 1 s
+
+
+def test_a_listener_that_is_not_dask_is_a_cluster_error_within_the_timeout():
+    pytest.importorskip("dask.distributed")
+    from orbits.jobs import run_jobs
+
+    with socket.socket() as server:  # accepts connections and never answers
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        port = server.getsockname()[1]
+        started = time.perf_counter()
+        with pytest.raises(orbits.ClusterError, match="could not connect"):
+            run_jobs(abs, [1, 2], scheduler=f"tcp://127.0.0.1:{port}", timeout=1.0)
+        assert time.perf_counter() - started < 30
+
+
+def test_the_connect_timeout_is_validated():
+    from orbits.jobs import run_jobs
+
+    with pytest.raises(orbits.ModelError, match="timeout"):
+        run_jobs(abs, [1], scheduler="tcp://127.0.0.1:1", timeout=-1.0)

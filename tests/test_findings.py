@@ -192,7 +192,7 @@ def test_5_an_interrupted_continuation_keeps_its_points():
         orbits.continuation(start, "vb", (0.1, 1.0), events={"watch": ctrl_c}, progress=False)
     assert isinstance(caught.value, orbits.Interrupted)
     partial = caught.value.partial
-    assert partial.stops["forward"].reason == "interrupted" and "backward" not in partial.stops
+    assert partial.stops["forward"].reason == "interrupted" and "not begun" in partial.stops["backward"].message
     assert 2 <= len(partial.points) <= 10
     for p in partial.points:  # undamped: t_stick + t_slip in closed form (models/belt.py)
         w, D = 1.0, 0.5
