@@ -39,19 +39,16 @@ from a search over plausible values, so that the paper's section-4 examples are 
 
 PHYSICAL = ("M", "m", "l", "m_m", "r_m", "R_w", "r_w", "g", "s", "K", "r0")
 
-UNITS = {"phi": "rad", "Delta": "m", "dphi": "rad/s", "dDelta": "m/s", "u": "N·m", "theta": "s",
+UNITS = {"phi": "rad", "Delta": "m", "dphi": "rad/s", "dDelta": "m/s", "u": "N·m", "q": "N·m", "theta": "s",
          "P": "N·m/rad", "D": "N·m·s/rad", "M": "kg", "m": "kg", "l": "m", "m_m": "kg", "r_m": "m", "R_w": "m",
          "r_w": "m", "g": "m/s²", "s": "N/m", "K": "N·m·s", "r0": "m", "Q": "N·m", "tau": "s", "width": "m"}
-"""SI units of the states and parameters (time in s), for figures' axis labels. The sampled system's state
-``s`` (the stored torque sample, N·m) shares its name with the belt stiffness ``s`` (N/m): there the name
-carries no unit (see :func:`units_of`)."""
+"""SI units of the states and parameters (time in s), for figures' axis labels."""
 
 
 def units_of(states, params) -> dict[str, str]:
-    """The entries of :data:`UNITS` for these state and parameter names; a name that is both a state and a
-    parameter (the sampled model's ``s``: a torque and a stiffness) is left out."""
-    states, params = set(states), set(params)
-    return {k: v for k, v in UNITS.items() if (k in states) != (k in params)}
+    """The entries of :data:`UNITS` for these state and parameter names."""
+    names = set(states) | set(params)
+    return {k: v for k, v in UNITS.items() if k in names}
 
 
 @lru_cache(maxsize=1)
@@ -104,14 +101,14 @@ def kollar_stepan(P: float = 1.0, D: float = 0.2, backlash: bool = True, name: s
 
     ``control``: ``"continuous"`` (state z = (φ, Δ, φ̇, Δ̇), Q = P φ + D φ̇, eq. 1); ``"input"`` (the
     torque is the parameter ``Q``: the plant, for discretisation); ``"sampled"`` (digital control with
-    sampling period ``tau`` and a one-step delay, eq. 12, exactly: the state is (z, u, s, θ) with the
-    held torque u, the stored sample s = P φ_n + D φ̇_n and the clock θ; at the event ``tick`` (θ = τ)
-    u ← s, s ← P φ + D φ̇, θ ← 0. Between ticks the belt may change zone: those events stay exact.)
+    sampling period ``tau`` and a one-step delay, eq. 12, exactly: the state is (z, u, q, θ) with the
+    held torque u, the stored sample q = P φ_n + D φ̇_n and the clock θ; at the event ``tick`` (θ = τ)
+    u ← q, q ← P φ + D φ̇, θ ← 0. (The sample is not called s: that is the belt stiffness.) Between ticks the belt may change zone: those events stay exact.)
     """
     values = {**LAB, **physical}
     if control not in ("continuous", "input", "sampled"):
         raise ValueError(f"control must be 'continuous', 'input' or 'sampled', got {control!r}")
-    names = ("phi", "Delta", "dphi", "dDelta") + (("u", "s", "theta") if control == "sampled" else ())
+    names = ("phi", "Delta", "dphi", "dDelta") + (("u", "q", "theta") if control == "sampled" else ())
     extra = {"Q": 0.0} if control == "input" else {"tau": tau} if control == "sampled" else {}
     params = {"P": P, "D": D, **values, **extra}
     sys = HybridSystem(names, params, name=name, units=units_of(names, params), time_unit="s")
@@ -138,7 +135,7 @@ def kollar_stepan(P: float = 1.0, D: float = 0.2, backlash: bool = True, name: s
     if control == "sampled":
         sys.add_event("tick", sys.states.theta - p.tau, +1)
         for zone in zones:
-            sys.add_transition(zone, "tick", zone, reset={"u": sys.states.s, "s": p.P * phi + p.D * dphi, "theta": 0})
+            sys.add_transition(zone, "tick", zone, reset={"u": sys.states.q, "q": p.P * phi + p.D * dphi, "theta": 0})
     return sys
 
 

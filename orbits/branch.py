@@ -208,8 +208,9 @@ class Branch:
             the corrector does not converge there.
         """
         from .continuation import orbit_at
+        from .system import finite_number
 
-        return orbit_at(self, float(value))
+        return orbit_at(self, finite_number(value, f"the value of {self.parameter}"))
 
     def brackets(self, value: float):
         """The pairs of consecutive points of one signature whose values bracket ``value``, in branch order

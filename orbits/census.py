@@ -37,13 +37,14 @@ import numpy as np
 
 from .deflation import deflated_newton, rotations
 from .errors import Interrupted, ModelError, NoCycleFound, OrbitNotFound, OrbitsError
-from .files import atomic_write, check_fingerprint, read_saved, result_path
+from .files import atomic_write, check_fingerprint, finite_array, read_saved, result_path
 from .find import refuse_centre, solve_guess, solve_settled, verified_orbit
 from .guess import Guess, default_horizon
-from .jobs import run_jobs
+from .jobs import check_parallel, run_jobs
 from .motion import Motion, at_rest, model_scale, survey
 from .orbit import SAME_TOL, Orbit, relatively_close, states_close
 from .reversal import forward_guess
+from .settings import flag, integer
 from .shooting import Shooting, nodes_for, shooting_problem
 from .signature import Signature
 from .simulate import Stepper
@@ -80,6 +81,7 @@ class Box:
             raise ModelError(f"Box needs finite lo ≤ hi in every state, got lo = {list(lo)}, hi = {list(hi)}")
         if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
             raise ModelError(f"Box n (the number of starts) must be a positive integer, got {self.n!r}")
+        object.__setattr__(self, "seed", integer(self.seed, "Box seed", least=0))
         object.__setattr__(self, "lo", lo)
         object.__setattr__(self, "hi", hi)
         object.__setattr__(self, "n", int(self.n))
@@ -269,8 +271,9 @@ class Census:
         check_fingerprint(data, system, target, "census")
         try:
             p = system.param_values(data["params"])
-            cycles = tuple(Orbit(system, Signature(c["signature"]), np.array(c["states"]), np.array(c["durations"]), p,
-                                 c["residual"], [np.array(a) for a in c["arcs"]]) for c in data["cycles"])
+            cycles = tuple(Orbit(system, Signature(c["signature"]), finite_array(c["states"], target),
+                                 finite_array(c["durations"], target), p, c["residual"],
+                                 [finite_array(a, target) for a in c["arcs"]]) for c in data["cycles"])
             sources = tuple(tuple(c["sources"]) for c in data["cycles"])
             equilibria = tuple(Equilibrium(np.array(e["state"]), e["mode"], e["is_stable"], bool(e.get("continuum")))
                                for e in data["equilibria"])
@@ -281,6 +284,8 @@ class Census:
             surveys = tuple(_survey_loaded(r) for r in data.get("surveys", ()))
             return cls(system, dict(data["params"]), cycles, sources, equilibria, outcomes, dict(data["searched"]),
                        tuple(data.get("notes", ())), surveys)
+        except ModelError:
+            raise
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelError(f"{target} is not a complete census file ({type(exc).__name__}: {exc})") from None
 
@@ -365,6 +370,13 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
         Ctrl-C: ``partial`` is the census of the starts surveyed so far (:attr:`Census.is_partial`), assembled
         without seeds, folds or deflation.
     """
+    check_parallel(workers, scheduler, progress, timeout)
+    for name, value in (("reverse", reverse), ("deflation", deflation)):
+        flag(value, name)
+    if any(not isinstance(g, Guess) for g in seeds):
+        raise ModelError(f"seeds must be orbits.Guess values, got {list(seeds)!r}")
+    if folds is not None and not (isinstance(folds, tuple) and len(folds) == 2 and isinstance(folds[0], str)):
+        raise ModelError(f"folds must be (parameter, (low, high)), got {folds!r}")
     solver = solver or Shooting()
     if not isinstance(solver, Shooting):
         raise ModelError(f"solver must be an orbits.Shooting, got {solver!r}")

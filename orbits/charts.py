@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import Interrupted, ModelError
 from .files import atomic_write, read_saved, result_path
-from .jobs import run_jobs
+from .jobs import check_parallel, run_jobs
 
 FORMAT = "orbits.chart/1"
 
@@ -102,6 +102,20 @@ class Chart:
         return ax
 
 
+def _axis(axis, which: str) -> tuple[str, np.ndarray]:
+    """(name, values) of one axis of a chart: a name and a non-empty 1-D sequence of finite numbers."""
+    try:
+        name, values = axis
+        values = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"chart's {which} axis must be (name, values), values a 1-D sequence of numbers; got "
+                         f"{axis!r}") from None
+    if not isinstance(name, str) or values.ndim != 1 or not values.size or not np.all(np.isfinite(values)):
+        raise ModelError(f"chart's {which} axis must be (name, values): a name and a non-empty 1-D sequence of "
+                         f"finite numbers; got {axis!r}")
+    return name, values
+
+
 def _row(task: Callable[[float, float], float], xs: Sequence[float], y: float) -> list[float]:
     return [float(task(x, y)) for x in xs]
 
@@ -137,10 +151,12 @@ def chart(task: Callable[[float, float], float], x: tuple[str, Sequence[float]],
     Interrupted
         Ctrl-C: ``partial`` is the chart of the rows finished.
     """
-    (x_name, xs), (y_name, ys) = x, y
-    xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
-    if xs.ndim != 1 or ys.ndim != 1 or not xs.size or not ys.size:
-        raise ModelError("chart needs two non-empty 1-D sequences of parameter values")
+    check_parallel(workers, scheduler, progress, timeout)
+    if not callable(task):
+        raise ModelError(f"chart's task must be a callable task(x, y) -> float, got {task!r}")
+    (x_name, xs), (y_name, ys) = _axis(x, "x"), _axis(y, "y")
+    if x_name == y_name:
+        raise ModelError(f"chart's two axes both vary {x_name!r}; give two different names")
     done = {}
     if resume is not None:
         if not isinstance(resume, Chart):

@@ -54,6 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
+        print("orbits: error: give a command (find, continue, curve, switch, chart, census, reproduce)", file=sys.stderr)
         return 2
     try:
         return args.run(args)
@@ -97,16 +98,23 @@ def _interrupted(exc: Interrupted, args) -> str:
     return f"{exc}; the partial result is saved in {path}{again}"
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser with its usage errors as one line on stderr (exit 2), as every other bad input."""
+
+    def error(self, message: str):
+        self.exit(2, f"orbits: error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="orbits", description="Periodic orbits of hybrid, piecewise-linear and "
+    parser = _Parser(prog="orbits", description="Periodic orbits of hybrid, piecewise-linear and "
                                      "Filippov systems, found exactly by multiple shooting.",
                                      epilog="Run 'orbits COMMAND --help' for a command's options.")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    def model_args(p):
-        p.add_argument("model", nargs="?", help="bundled model name (orbits find --list), or a .py file defining "
-                       "system, x0 and mode")
+    def model_args(p, optional: bool = False):
+        p.add_argument("model", nargs="?" if optional else None, help="bundled model name (orbits find --list), or a "
+                       ".py file defining system, x0 and mode")
         p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",
                        help="override a parameter (repeatable)")
         p.add_argument("--x0", help="starting state, comma-separated (default: the model's)")
@@ -144,7 +152,7 @@ def _parser() -> argparse.ArgumentParser:
     find = sub.add_parser("find", help="find the periodic orbit a model settles onto",
                           description="Simulate MODEL from its starting state until it settles onto a cycle, solve "
                           "that cycle's shooting equations to a residual of 1e-12, verify it, and print it.")
-    model_args(find)
+    model_args(find, optional=True)  # not with --list
     solver_arg(find)
     find.add_argument("--json", action="store_true", help="print the orbit as JSON")
     find.add_argument("--list", action="store_true", help="list the bundled models and exit")
@@ -512,6 +520,7 @@ def _numbers(text: str, what: str) -> list[float]:
 def _reproduce(args) -> int:
     from .report import reproduce
 
+    check_writable(Path(args.out) / "report.html")
     path = reproduce(Path(args.out), quick=args.quick, only=args.only, resume=args.resume)
     print(f"report: {path}")
     return 0
@@ -573,6 +582,7 @@ def _start(args):
     system, x0, mode = _load_model(args.model)
     if args.x0 is not None:
         x0 = _numbers(args.x0, "--x0")
+        system.state_vector(x0, "--x0")
     if args.mode is not None:
         system.mode(args.mode)
     if args.t_max is not None:
@@ -599,6 +609,18 @@ def _check_outputs(args) -> None:
         target = getattr(args, name, None)
         if target:
             check_writable(result_path(target, ".json") if name == "out" else target)
+    if getattr(args, "plot", None):
+        _check_figure_name(args.plot)
+
+
+def _check_figure_name(path: str) -> None:
+    """Refuse a --plot file whose suffix matplotlib cannot write, before the work starts."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    kinds = FigureCanvasBase.get_supported_filetypes()
+    suffix = Path(path).suffix.lower().lstrip(".")
+    if suffix not in kinds:
+        raise ModelError(f"--plot {path}: give a figure file ending in one of {', '.join('.' + k for k in sorted(kinds))}")
 
 
 def _save_plot(draw, path: str) -> None:

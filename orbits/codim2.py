@@ -40,7 +40,7 @@ from .functions import functions_of
 from .numeric import NumericFunction
 from .orbit import Orbit
 from .problems import OrbitFamily, Problem
-from .settings import interval, with_options
+from .settings import interval
 from .shooting import Shooting, ShootingProblem
 
 SUPPORTED = ("grazing", "collapse", "condition", "interior_grazing", "period_doubling", "fold", "neimark_sacker")
@@ -200,13 +200,13 @@ def continue_event(event: BranchEvent, second_parameter: str, bounds: tuple[floa
     OrbitNotFound
         the event's point does not satisfy its defining system to the corrector's tolerance.
     """
+    flow_system(event, "continue_event")
     if event.kind not in SUPPORTED:
         raise ModelError(f"continue_event traces {list(SUPPORTED)}, not {event.kind!r}")
     if not event.located:
         raise ModelError(f"the {event.kind} near {event.parameter} = {event.value:.12g} was not located "
                          f"({event.detail}); there is no point to continue from")
-    flow_system(event, "continue_event")
-    settings = with_options(settings or Continuation(), options)
+    settings = Continuation.of(settings, options)
     system, point = event.system, event.point
     i1, i2 = system.params.index(event.parameter), system.params.index(second_parameter)
     if i1 == i2:

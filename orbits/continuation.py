@@ -37,6 +37,7 @@ from .stops import Stop
 from .system import HybridSystem
 
 
+@settings.named_fields
 @dataclass(frozen=True)
 class Continuation:
     """Settings of a continuation run (an algorithm as a value).
@@ -105,6 +106,15 @@ class Continuation:
             raise ModelError(f"Continuation.period_limit is a multiple of the first period and must exceed 1, got "
                              f"{self.period_limit}")
 
+    @classmethod
+    def of(cls, given: Continuation | None, options: dict) -> Continuation:
+        """``given`` (default: ``Continuation()``) with ``options`` changed; a ModelError for anything else."""
+        if given is None:
+            given = cls()
+        elif not isinstance(given, cls):
+            raise ModelError(f"settings must be an orbits.Continuation (or None), got {given!r}")
+        return with_options(given, options)
+
     def replace(self, **options) -> Continuation:
         """A copy with ``options`` changed (validated; an unknown option is named)."""
         return settings.with_options(self, options)
@@ -164,7 +174,7 @@ def continuation(orbit: Orbit, parameter: str, bounds: tuple[float, float], *, s
                               events=events, **options)
     if not isinstance(orbit, Orbit):
         raise ModelError(f"continuation starts from an Orbit (find_orbit) or a MapCycle, not {type(orbit).__name__}")
-    settings = with_options(settings or Continuation(), options)
+    settings = Continuation.of(settings, options)
     solver = checked_solver(solver)
     system = orbit.system
     index = system.params.index(parameter)
@@ -257,7 +267,7 @@ def resume_branch(branch: Branch, bounds: tuple[float, float], *, settings: Cont
     if not ends:
         raise ModelError("the branch has no interrupted end to resume (its ends: "
                          + "; ".join(f"{side}: {stop.reason}" for side, stop in branch.stops.items()) + ")")
-    settings = with_options(settings or Continuation(), options)
+    settings = Continuation.of(settings, options)
     system, parameter = branch.system, branch.parameter
     index = system.params.index(parameter)
     legs = []
@@ -296,11 +306,11 @@ def switch_branch(event: BranchEvent, bounds: tuple[float, float], *, settings: 
     OrbitNotFound
         no doubled orbit next to the event.
     """
+    flow_system(event, "branch switching")
     if event.kind != "period_doubling" or not event.located:
         raise ModelError(f"branch switching needs a located period_doubling event, not {event.kind!r}"
                          f"{'' if event.located else ' (not located)'}")
-    flow_system(event, "branch switching")
-    settings = with_options(settings or Continuation(), options)
+    settings = Continuation.of(settings, options)
     system, point = event.system, event.point
     index = system.params.index(event.parameter)
     lo, hi = interval(bounds, point.value, event.parameter)
@@ -336,7 +346,9 @@ def orbit_at(branch: Branch, value: float) -> Orbit:
 
 
 def flow_system(event: BranchEvent, what: str) -> None:
-    """A ModelError unless ``event`` carries the hybrid system of its orbits (``what`` needs one)."""
+    """A ModelError unless ``event`` is a BranchEvent carrying the hybrid system of its orbits (``what`` needs one)."""
+    if not isinstance(event, BranchEvent):
+        raise ModelError(f"{what} starts from an event of a branch (branch.events[i]), got {event!r}")
     if event.system is None:
         raise ModelError("the event carries no system (was the branch loaded without one?)")
     if not isinstance(event.system, HybridSystem):

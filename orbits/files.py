@@ -14,6 +14,8 @@ import os
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 from .errors import ModelError
 
 SUFFIXES = (".json", ".csv")
@@ -21,6 +23,8 @@ SUFFIXES = (".json", ".csv")
 
 def result_path(path: str | os.PathLike, suffix: str) -> Path:
     """``path`` with ``suffix`` appended, unless it already ends in one of :data:`SUFFIXES` (then replaced)."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ModelError(f"a file name must be a string or a path, got {path!r}")
     text = os.fspath(path)
     for known in SUFFIXES:
         if text.endswith(known):
@@ -106,3 +110,11 @@ def check_fingerprint(data: dict, system, path: Path, what: str) -> None:
         diff = [k for k in ("states", "params", "modes", "events") if saved.get(k) != system.fingerprint()[k]]
         raise ModelError(f"{path} holds a {what} of another system (its {', '.join(diff)} differ from those of "
                          f"{system.name!r}); load it with the system it was made of")
+
+
+def finite_array(values, path: Path) -> np.ndarray:
+    """``values`` of a saved file as a float array; a ModelError when any is not a finite number."""
+    array = np.array(values, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise ModelError(f"{path} holds non-finite states or times; the file is damaged")
+    return array

@@ -227,9 +227,17 @@ def _guess(system, signature, x0, mode, p, states, durations, t_max) -> Guess:
     if states is not None or durations is not None:
         if states is None or durations is None:
             raise ModelError("give both states and durations as the guess, or x0 to follow the signature from")
-        return Guess(sig, np.asarray(states, dtype=float), np.asarray(durations, dtype=float))
+        return Guess(sig, numbers(states, "states"), numbers(durations, "durations"))
     if x0 is None:
         raise ModelError("with a signature, give x0 (the state where segment 1 starts) or states and durations")
     if mode is not None and mode != sig[0].mode:
         raise ModelError(f"mode {mode!r} is not the first segment's mode {sig[0].mode!r}")
     return follow(system, sig, x0, p, t_max=t_max)
+
+
+def numbers(values, what: str) -> np.ndarray:
+    """``values`` as a float array, or a ModelError naming ``what``."""
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"{what} must be numbers (an array), got {values!r}") from None

@@ -15,7 +15,7 @@ from typing import Any
 from . import interrupts
 from .errors import ClusterError, Interrupted, ModelError
 from .progress import progress_bar
-from .settings import integer, positive
+from .settings import flag, integer, positive
 
 CONNECT_TIMEOUT = 10.0
 """Seconds to reach a Dask scheduler and to find a worker there; a listener that is not Dask never answers."""
@@ -51,8 +51,7 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int | No
     Interrupted
         Ctrl-C: the workers are stopped at once and ``partial`` is {index: result} of the jobs finished.
     """
-    if workers is not None:
-        integer(workers, "workers", least=1)
+    check_parallel(workers, scheduler, progress, timeout)
     weights = list(weights) if weights is not None else [1] * len(jobs)
     finished: dict[int, Any] = dict(done or {})
     todo = [i for i in range(len(jobs)) if i not in finished]
@@ -76,6 +75,16 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int | No
     finally:
         bar.close()
     return [finished[i] for i in range(len(jobs))]
+
+
+def check_parallel(workers: int | None, scheduler: str | None, progress: bool | None, timeout: float | None) -> None:
+    """Refuse (ModelError) options of parallel work that :func:`run_jobs` could not honour, before any work."""
+    if workers is not None:
+        integer(workers, "workers", least=1)
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise ModelError(f"scheduler must be an address such as tcp://127.0.0.1:8786 or None, got {scheduler!r}")
+    flag(progress, "progress", allow_none=True)
+    positive(timeout, "timeout (seconds)", allow_none=True)
 
 
 def _indexed(fn: Callable[[Any], Any], item: tuple[int, Any]) -> tuple[int, Any]:

@@ -34,7 +34,7 @@ from .events import builtin, user_events
 from .maps import MapCycle, PiecewiseMap
 from .numeric import NumericFunction
 from .problems import Problem
-from .settings import interval, with_options
+from .settings import interval
 from .shooting import Shooting
 from .signature import Signature
 
@@ -200,7 +200,7 @@ def continue_cycle(cycle: MapCycle, parameter: str, bounds: tuple[float, float],
     """
     if not isinstance(cycle, MapCycle):
         raise ModelError(f"continue_cycle continues a MapCycle (PiecewiseMap.cycle), not {type(cycle).__name__}")
-    settings = with_options(settings or Continuation(), options)
+    settings = Continuation.of(settings, options)
     pmap = cycle.map
     index = pmap.params.index(parameter)
     p = pmap.param_values(cycle.params)

@@ -28,7 +28,7 @@ from .events import TestFunction, user_events
 from .find import verified_orbit
 from .orbit import Orbit
 from .problems import OrbitFamily, Problem
-from .settings import interval, with_options
+from .settings import interval
 from .shooting import Shooting, nodes_for
 
 PERIOD = "period"
@@ -179,7 +179,7 @@ def continue_period(orbit: Orbit, free: str, bounds: tuple[float, float], *, fre
     ModelError
         an unknown parameter, bad bounds or settings, the orbit's period or ``free`` outside its bounds.
     """
-    settings = with_options(settings or Continuation(), options)
+    settings = Continuation.of(settings, options)
     # the period is the coordinate here and its bounds end the curve: no period-limit rule
     settings = settings.replace(detect=tuple(k for k in settings.detect if k != "homoclinic"))
     system = orbit.system

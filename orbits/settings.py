@@ -8,6 +8,7 @@ instead of raising a bare ``TypeError``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 from typing import Any, TypeVar
@@ -41,6 +42,26 @@ def flag(value: Any, what: str, *, allow_none: bool = False) -> bool | None:
     if not isinstance(value, bool):
         raise ModelError(f"{what} must be True or False{' or None' if allow_none else ''}, got {value!r}")
     return value
+
+
+def named_fields(cls: type) -> type:
+    """Class decorator for a settings dataclass: an unknown keyword given to its constructor is a ModelError
+    that names the fields it has (the generated ``__init__`` would raise a bare TypeError)."""
+    generated = cls.__init__
+
+    @functools.wraps(generated)
+    def checked_init(self, *args, **kwargs):
+        known = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(set(kwargs) - set(known))
+        if unknown:
+            raise ModelError(f"unknown option{'s' if len(unknown) > 1 else ''} {unknown} for {cls.__name__}; "
+                             f"known: {known}")
+        if len(args) > len(known):
+            raise ModelError(f"{cls.__name__} takes at most {len(known)} values ({', '.join(known)}), got {len(args)}")
+        generated(self, *args, **kwargs)
+
+    cls.__init__ = checked_init
+    return cls
 
 
 def with_options(settings: S, options: dict) -> S:

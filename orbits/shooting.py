@@ -45,6 +45,7 @@ from .system import HybridSystem
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
+@settings.named_fields
 @dataclass(frozen=True)
 class Shooting:
     """How to solve a shooting problem (an algorithm as a value).

@@ -30,6 +30,8 @@ class Signature(tuple):
 
     def __new__(cls, segments: Iterable):
         items = []
+        if isinstance(segments, (str, bytes)) or not isinstance(segments, Iterable):
+            raise SignatureError(f"a signature is a sequence of (mode, event) pairs, got {segments!r}")
         for seg in segments:
             if isinstance(seg, Segment):
                 items.append(seg)

@@ -21,6 +21,7 @@ direction-0 guard at zero takes the side it is moving into.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -388,9 +389,12 @@ def simulate(system: HybridSystem, x0, mode: str, t_end: float, params=None, *, 
     p = system.param_values(params)
     system.mode(mode)
     x = system.state_vector(x0)
-    t_end = float(t_end)
+    try:
+        t_end = float(t_end)
+    except (TypeError, ValueError):
+        t_end = math.nan
     if not np.isfinite(t_end) or t_end < 0:
-        raise ModelError(f"t_end must be a finite non-negative time, got {t_end}")
+        raise ModelError(f"t_end must be a finite non-negative time, got {t_end!r}")
     stepper = Stepper(system, p, max_step=max_step, guard_tol=guard_tol)
     return simulate_from(stepper, x, mode, t_end, max_events=max_events, until=until)
 

@@ -203,6 +203,9 @@ class HybridSystem:
             states = tuple(states) + (phase,)
         self.states = SymbolSet(states, "state")
         self.params = SymbolSet(list(params), "parameter")
+        shared = [k for k in self.params.names if k in self.states.names]
+        if shared:  # -p x=…, units={"x": …} and params dicts would not say which one is meant
+            raise ModelError(f"{shared} name both a state and a parameter of {name!r}; give every name once")
         self.defaults = {k: finite_number(v, f"default of parameter {k!r}") for k, v in params.items()}
         self.forcing = None if forcing_period is None else forcing_of(
             forcing_period, self.defaults, self.params.names, self.params, len(self.states) - 1)
@@ -643,8 +646,13 @@ def as_column(expr, size: int, what: str, allowed: Sequence[ca.SX], owner: str) 
             col = ca.SX(expr)
         else:
             col = ca.vertcat(*[ca.SX(e) for e in expr])
-    except (TypeError, NotImplementedError, RuntimeError) as exc:
-        raise ModelError(f"{what} must be CasADi SX expressions or numbers: {exc}") from None
+    except (TypeError, NotImplementedError, RuntimeError):
+        kinds = sorted({type(e).__name__ for e in (expr if isinstance(expr, (list, tuple)) else [expr])})
+        raise ModelError(f"{what} must be CasADi SX expressions or numbers (built from the system's states and "
+                         f"params), got {', '.join(kinds)}: {expr!r}") from None
+    constants = [float(ca.evalf(col[i])) for i in range(col.numel()) if col[i].is_constant()]
+    if not all(np.isfinite(constants)):
+        raise ModelError(f"{what} holds a non-finite number ({expr!r}); give finite values")
     if col.is_row() and col.numel() == size:
         col = col.T
     if col.shape != (size, 1):

@@ -217,3 +217,90 @@ def test_5_the_command_line_saves_the_partial_branch_and_exits_130(tmp_path, mon
     assert "interrupted after" in err and str(out) in err
     saved = orbits.Branch.load(out)
     assert saved.stops["forward"].reason == "interrupted" and len(saved.points) >= 2
+
+
+# ---------------------------------------------------------------------- found by the probe run (tests/probes.py)
+def relay1():
+    """ẋ = −x ± a switching at x = ±a/2: durations ln 3 each (for every a > 0)."""
+    s = orbits.HybridSystem(("x",), {"a": 1.0}, name="relay1")
+    x, a = s.states[0], s.params.a
+    s.add_mode("up", [-x + a])
+    s.add_mode("down", [-x - a])
+    s.add_event("hi", x - a / 2, +1)
+    s.add_event("lo", x + a / 2, -1)
+    s.add_transition("up", "hi", "down")
+    s.add_transition("down", "lo", "up")
+    return s
+
+
+SIG = [("up", "hi"), ("down", "lo")]
+
+
+def two_states():
+    return orbits.HybridSystem(("x", "v"), {"k": 1.0})
+
+
+PROBED = {
+    "a string in a mode": (lambda: two_states().add_mode("m", [two_states().states[1], "x"]), "got SX, str"),
+    "a string region": (lambda: two_states().add_mode("m", [0, 0], region="x > 0"), "got str"),
+    "NaN in a mode": (lambda: two_states().add_mode("m", [0, float("nan")]), "non-finite number"),
+    "a state and a parameter of one name": (lambda: orbits.HybridSystem(("x",), {"x": 1.0}), "both a state and a parameter"),
+    "t_end a string": (lambda: orbits.simulate(relay1(), [0.0], "up", "ten"), "t_end must be"),
+    "t_end None": (lambda: orbits.simulate(relay1(), [0.0], "up", None), "t_end must be"),
+    "a signature that is a number": (lambda: orbits.find_orbit(relay1(), signature=42, x0=[0.0]), "sequence of"),
+    "durations as strings": (lambda: orbits.find_orbit(relay1(), signature=SIG, states=[[-0.5], [0.5]],
+                                                       durations=["a", "b"]), "durations must be numbers"),
+    "states a string": (lambda: orbits.find_orbit(relay1(), signature=SIG, states="abc", durations=[1.0, 1.0]),
+                        "states must be numbers"),
+    "settings a string": (lambda: orbits.continuation(orbits.find_orbit(relay1(), x0=[0.0], mode="up"), "a", (0.5, 2),
+                                                      settings="fast"), "must be an orbits.Continuation"),
+    "unknown Shooting keyword": (lambda: orbits.Shooting(foo=1), "unknown option ['foo'] for Shooting"),
+    "unknown Continuation keyword": (lambda: orbits.Continuation(foo=1), "unknown option ['foo'] for Continuation"),
+    "continue_event of a number": (lambda: orbits.continue_event(42, "a", (0, 1)), "event of a branch"),
+    "switch_branch of a string": (lambda: orbits.switch_branch("pd", (0, 1)), "event of a branch"),
+    "a Box seed of −1": (lambda: orbits.Box([0.0], [1.0], 4, seed=-1), "Box seed"),
+    "a Box seed that is a string": (lambda: orbits.Box([0.0], [1.0], 4, seed="abc"), "Box seed"),
+    "census workers a string": (lambda: orbits.census(relay1(), [([0.0], "up")], workers="two"), "workers must be"),
+    "census seeds that are not guesses": (lambda: orbits.census(relay1(), [([0.0], "up")], seeds=[42]), "seeds must be"),
+    "a chart axis of strings": (lambda: orbits.chart(max, ("a", ["x"]), ("b", [1.0]), workers=1), "x axis"),
+    "a chart axis with NaN": (lambda: orbits.chart(max, ("a", [1.0, np.nan]), ("b", [1.0]), workers=1), "finite"),
+    "a chart of one parameter twice": (lambda: orbits.chart(max, ("a", [1.0]), ("a", [2.0]), workers=1), "both vary"),
+    "a chart task that is not callable": (lambda: orbits.chart(42, ("a", [1.0]), ("b", [2.0]), workers=1), "callable"),
+    "Branch.load(None)": (lambda: orbits.Branch.load(None), "file name must be"),
+}
+
+
+@pytest.mark.parametrize("case", list(PROBED))
+def test_probed_bad_input_is_a_model_error(case):
+    call, message = PROBED[case]
+    with pytest.raises(orbits.ModelError) as caught:
+        call()
+    assert message in str(caught.value) and "\n" not in str(caught.value)
+
+
+def test_a_census_file_with_nan_states_is_refused(tmp_path):
+    system = relay1()
+    orbits.census(system, [([0.0], "up")]).save(tmp_path / "c")
+    data = json.loads((tmp_path / "c.json").read_text())
+    data["cycles"][0]["states"][0][0] = float("nan")
+    (tmp_path / "c.json").write_text(json.dumps(data))
+    with pytest.raises(orbits.ModelError, match="non-finite"):
+        orbits.Census.load(tmp_path / "c", system)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["continue", "belt", "vb", "0"], "the following arguments are required: high"),
+    (["find", "relay", "--t-max", "abc"], "invalid float value"),
+    (["chart", "belt", "--x", "vb", "0.3", "0.5", "2", "--y", "Fs", "1.5", "2", "2", "--x0", "1,2,3"], "--x0 has 3"),
+    (["continue", "belt", "vb", "0.45", "0.55", "--plot", "fig.nope"], "give a figure file ending in one of"),
+    (["census", "relay", "--lo=-1,-1,-1", "--hi=1,1,1", "-n", "2", "--seed", "-1"], "Box seed"),
+    (["reproduce", "--only", "shen_wang", "--out", "/proc/x/y"], "cannot write"),
+    ([], "give a command"),
+])
+def test_probed_command_lines_are_one_line_and_exit_2(argv, message, capsys):
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's usage errors exit from inside parse_args
+        code = exc.code
+    assert code == 2
+    assert message in one_line(capsys)
