@@ -189,7 +189,8 @@ def run_both(problem: Problem, start: BranchPoint, settings: Continuation, direc
              build: Callable, *extra) -> Branch:
     """Run the driver from ``start`` in the ``direction``s asked for and join the runs into one result,
     ``build(system, parameter, points, events, stops, *extra)`` (see :func:`drive`)."""
-    dirs = {"both": (+1, -1), 1: (+1,), -1: (-1,), "+": (+1,), "-": (-1,)}.get(direction)
+    known = {"both": (+1, -1), 1: (+1,), -1: (-1,), "+": (+1,), "-": (-1,)}
+    dirs = next((d for k, d in known.items() if type(k) is type(direction) and k == direction), None)
     if dirs is None:
         raise ModelError(f"direction must be 'both', +1 or -1, got {direction!r}")
     return drive([(d, problem, start) for d in dirs], settings, solver, user_tests, build, extra)

@@ -106,6 +106,9 @@ def check_fingerprint(data: dict, system, path: Path, what: str) -> None:
     saved = data.get("fingerprint")
     if saved is None:
         raise ModelError(f"{path} carries no system fingerprint: it was not saved by this version of orbits")
+    if not isinstance(saved, dict):
+        raise ModelError(f"{path}: its system fingerprint is damaged ({saved!r}, expected the names of states, "
+                         "parameters, modes and events)")
     if saved != system.fingerprint():
         diff = [k for k in ("states", "params", "modes", "events") if saved.get(k) != system.fingerprint()[k]]
         raise ModelError(f"{path} holds a {what} of another system (its {', '.join(diff)} differ from those of "

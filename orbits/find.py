@@ -16,7 +16,7 @@ import numpy as np
 
 from . import settings
 from .admissibility import violations
-from .errors import AdmissibilityError, ModelError, NoCycleFound, OrbitNotFound
+from .errors import AdmissibilityError, ModelError, NoCycleFound, OrbitNotFound, OrbitsError
 from .functions import functions_of
 from .guess import Guess, follow
 from .motion import CENSUS_HINT, settle
@@ -46,9 +46,50 @@ def find_orbit(system: HybridSystem, signature: Sequence | None = None, x0=None,
     if t_max is not None:
         settings.positive(t_max, "t_max")
     p = system.param_values(params)
+    if signature is None and x0 is not None and mode is not None:
+        early = early_orbit(system, x0, mode, p, solver, t_max)
+        if early is not None:
+            return early
     guess = _guess(system, signature, x0, mode, p, states, durations, t_max)
     refuse_centre(system, guess, p)
     return solve_settled(system, guess, p, solver) if signature is None else solve_guess(system, guess, p, solver)
+
+
+EARLY_RTOL = 3e-2
+"""The first-return tolerance at which :func:`early_orbit` stops settling and tries Newton: a guess within a few
+per cent of a stable cycle is well inside Newton's basin (quadratic convergence from there, then the
+verification); where it is not, or the signature seen so early is not the cycle's, Newton fails or lands on a
+cycle that is not stable, and settling goes on to 1e-7."""
+
+
+def early_orbit(system: HybridSystem, x0, mode: str, p: np.ndarray, solver: Shooting, t_max: float | None) -> Orbit | None:
+    """The cycle the motion from (x0, mode) settles onto, found as soon as its returns agree to :data:`EARLY_RTOL`:
+    Newton from there, verified; None (and the caller settles to 1e-7) unless that gives a *stable* cycle within
+    10 % of the guessed period (not a cycle of twice or half that period).
+
+    Settling to 1e-7 costs most of a cold :func:`find_orbit` (a cycle that contracts by a factor ρ per period
+    takes ln(1e-7)/ln ρ periods); Newton converges from a few per cent as it does from 1e-7. Only a stable cycle is
+    taken: a motion that passes near a saddle cycle while settling elsewhere, or near a centre, gives an
+    unstable or neutral one, and the careful path decides. A motion whose returns do not agree even to EARLY_RTOL
+    within ``t_max`` raises :class:`NoCycleFound` here (they would not to 1e-7 either); any other failure is the
+    careful path's to report.
+    """
+    try:
+        guess = settle(system, x0, mode, p, t_max=t_max, rtol=EARLY_RTOL)
+    except NoCycleFound:
+        raise  # no return even to EARLY_RTOL within t_max, so none to 1e-7: the careful path's answer, sooner
+    except OrbitsError:
+        return None
+    if np.any(guess.durations <= 0):
+        return None
+    try:
+        orbit = solve_guess(system, guess, p, solver.replace(method="newton"))
+    except OrbitsError:
+        return None
+    settled = float(np.sum(guess.durations))
+    if not orbit.is_stable or abs(orbit.period - settled) > 0.1 * settled:
+        return None
+    return orbit.primitive()
 
 
 def solve_settled(system: HybridSystem, guess: Guess, p: np.ndarray, solver: Shooting) -> Orbit:
@@ -227,7 +268,14 @@ def _guess(system, signature, x0, mode, p, states, durations, t_max) -> Guess:
     if states is not None or durations is not None:
         if states is None or durations is None:
             raise ModelError("give both states and durations as the guess, or x0 to follow the signature from")
-        return Guess(sig, numbers(states, "states"), numbers(durations, "durations"))
+        states, durations = numbers(states, "states"), numbers(durations, "durations")
+        if states.shape != (len(sig), system.n) or durations.shape != (len(sig),):
+            raise ModelError(f"the guess does not fit the signature of {len(sig)} segments and {system.n} states: states "
+                             f"have shape {states.shape} (need {(len(sig), system.n)}), durations {durations.shape} "
+                             f"(need {(len(sig),)})")
+        if not (np.all(np.isfinite(states)) and np.all(np.isfinite(durations))):
+            raise ModelError("the guess (states and durations) must be finite")
+        return Guess(sig, states, durations)
     if x0 is None:
         raise ModelError("with a signature, give x0 (the state where segment 1 starts) or states and durations")
     if mode is not None and mode != sig[0].mode:
