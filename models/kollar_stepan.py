@@ -103,7 +103,8 @@ def kollar_stepan(P: float = 1.0, D: float = 0.2, backlash: bool = True, name: s
     torque is the parameter ``Q``: the plant, for discretisation); ``"sampled"`` (digital control with
     sampling period ``tau`` and a one-step delay, eq. 12, exactly: the state is (z, u, q, θ) with the
     held torque u, the stored sample q = P φ_n + D φ̇_n and the clock θ; at the event ``tick`` (θ = τ)
-    u ← q, q ← P φ + D φ̇, θ ← 0. (The sample is not called s: that is the belt stiffness.) Between ticks the belt may change zone: those events stay exact.)
+    u ← q, q ← P φ + D φ̇, θ ← 0; the sample is not called s, the belt stiffness. Between ticks the belt may
+    change zone: those events stay exact.)
     """
     values = {**LAB, **physical}
     if control not in ("continuous", "input", "sampled"):

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy import signal
 
 from orbits import Guess, HybridSystem, ModelError, Signature
 
@@ -54,8 +53,13 @@ class Plant:
         """The controllable canonical realisation of G(s) = num(s)/den(s) (strictly proper)."""
         if len(np.trim_zeros(np.atleast_1d(num), "f")) >= len(np.trim_zeros(np.atleast_1d(den), "f")):
             raise ModelError("the transfer function must be strictly proper (degree of num < degree of den)")
-        A, B, C, D = signal.tf2ss(num, den)
-        return cls(A, B, C)
+        den = np.trim_zeros(np.atleast_1d(np.asarray(den, float)), "f")
+        num = np.trim_zeros(np.atleast_1d(np.asarray(num, float)), "f")
+        a = den[1:] / den[0]
+        b = np.concatenate([np.zeros(a.size - num.size), num / den[0]])
+        # controller canonical form, as scipy.signal.tf2ss gives it (not imported: it costs 0.3 s of start-up)
+        A = np.vstack([-a, np.eye(a.size)[:-1]])
+        return cls(A, np.eye(a.size)[0], b)
 
     @property
     def n(self) -> int:
@@ -217,8 +221,9 @@ def harmonic_balance(loop: HybridSystem | Plant, kind: str | None = None, **para
     """
     system, kind, p = _df_loop(loop, kind, params)
     A, B, C = _plant_of(system, kind, p)
-    num, den = signal.ss2tf(A, B.reshape(-1, 1), C.reshape(1, -1), np.zeros((1, 1)))
-    num, den = _trim(np.real(num[0])), _trim(np.real(den))
+    # G(s) = C (sI − A)⁻¹ B = (det(sI − A + B C) − det(sI − A)) / det(sI − A), as scipy.signal.ss2tf computes it
+    den = np.poly(A)
+    num, den = _trim(np.real(np.poly(A - np.outer(B, C)) - den)), _trim(np.real(den))
     target = -np.pi * p["eps"] / (4.0 * p["d"]) if kind == "relay_hysteresis" else 0.0
 
     def G(w: float) -> complex:

@@ -20,7 +20,6 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import brentq
 
 from . import palc
 from .bifurcations import is_neimark_sacker
@@ -457,6 +456,8 @@ class EventFinder:
                 return None, ""  # the sampled monitor changed sign, the exact value does not: no event
             dl = abs(b.value - a.value)
             xtol = min(1e-6, self.settings.locate_tol / dl) if dl > 0 else 1e-10
+            from scipy.optimize import brentq  # here, not at import: SciPy's optimize costs 0.1 s of start-up
+
             s = brentq(value, 0.0, 1.0, xtol=max(xtol, 1e-15), rtol=1e-14, maxiter=200)
             p = at(s)
         except (_Unlocated, OrbitsError, ValueError, RuntimeError) as exc:
@@ -490,6 +491,8 @@ def extrapolate_homoclinic(points: list[BranchPoint]) -> float:
     def ratio(sigma):
         e = np.exp(-sigma * (T - T[2]))
         return (e[0] - e[1]) / (e[1] - e[2]) - r
+
+    from scipy.optimize import brentq
 
     try:
         sigma = brentq(ratio, 1e-6, 50.0 / max(T[2] - T[0], 1e-12))

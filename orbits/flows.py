@@ -15,8 +15,12 @@ the exponential being the SX graph of :mod:`orbits.expm` or, for a system built 
 the same way: the augmented matrix of the lift carries (lift(x0), 1) to (w(T), 1), and y is its first n
 entries; Φ = ∂y/∂x0 by differentiating through the lift.
 
-*Other modes* integrate ẋ = T f(x, p) over unit time with CasADi's CVODES (BDF, sensitivities by
-forward AD), which turns the duration into a parameter.
+*Other modes* integrate ẋ = T f(x, p) over unit time, which turns the duration into a parameter, with
+the system's ``integrator``: CasADi's CVODES (adaptive BDF, sensitivities by forward AD; the default), or
+with ``integrator_steps`` fixed steps the classical RK4 unrolled into one SX graph (``"rk"``, :func:`rk4`) or
+CasADi's Gauss–Legendre collocation of degree 4 (``"collocation"``, order 8). Fixed-step maps are smooth in
+x0 and T, so Newton converges to rounding *of the discretised map*; its distance from the true flow is the
+method's error, O(h⁴) or O(h⁸).
 """
 
 from __future__ import annotations
@@ -35,6 +39,8 @@ INTEGRATOR_OPTIONS = {"abstol": 1e-13, "reltol": 1e-12, "max_num_steps": 200000,
 INTEGRATOR_RESIDUAL_FLOOR = 1e-10
 """The smallest shooting residual worth asking of CVODES flows: its adaptive steps make the flow map
 noisy at about 1e-11 to 1e-10, so Newton polish cannot go below that (exact flows reach rounding)."""
+COLLOCATION_OPTIONS = {"collocation_scheme": "legendre", "interpolation_order": 4}
+"""CasADi options of the collocation integrator, besides ``number_of_finite_elements``."""
 
 
 def function_name(*parts: str) -> str:
@@ -73,11 +79,31 @@ def flow_function(system: HybridSystem, mode: Mode) -> ca.Function:
         y = lifted_flow(system, mode, x0, [T])[0]
         rhs = ca.Function("rhs", [system.x, p], [mode.rhs])
         return ca.Function(name, [x0, T, p], [y, ca.jacobian(y, x0), rhs(y, p)], ["x0", "T", "p"], ["y", "Phi", "fy"])
+    if system.integrator == "rk":
+        x0, T = ca.SX.sym("x0", n), ca.SX.sym("T")
+        y = rk4(system, mode, x0, T, system.integrator_steps)
+        rhs = ca.Function("rhs", [system.x, p], [mode.rhs])
+        return ca.Function(name, [x0, T, p], [y, ca.jacobian(y, x0), rhs(y, p)], ["x0", "T", "p"], ["y", "Phi", "fy"])
     integ = _integrator(system, mode, 1.0)
     rhs = ca.Function("rhs", [system.x, p], [mode.rhs])
     x0, T, pm = ca.MX.sym("x0", n), ca.MX.sym("T"), ca.MX.sym("p", p.numel())
     y = integ(x0=x0, p=ca.vertcat(T, pm))["xf"]
     return ca.Function(name, [x0, T, pm], [y, ca.jacobian(y, x0), rhs(y, pm)], ["x0", "T", "p"], ["y", "Phi", "fy"])
+
+
+def rk4(system: HybridSystem, mode: Mode, x0: ca.SX, T: ca.SX, steps: int) -> ca.SX:
+    """The classical Runge–Kutta method, ``steps`` steps of h = T/steps from x0, as one SX graph: its derivatives
+    in x0, T and p are those of the discrete map, exact (AD), and it evaluates without CasADi's integrator
+    machinery (a few µs per step for a small mode)."""
+    f = ca.Function("f", [system.x, system.p], [mode.rhs])
+    h, x = T / steps, x0
+    for _ in range(steps):
+        k1 = f(x, system.p)
+        k2 = f(x + h / 2 * k1, system.p)
+        k3 = f(x + h / 2 * k2, system.p)
+        k4 = f(x + h * k3, system.p)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
 
 
 def sample_function(system: HybridSystem, mode: Mode, k: int) -> ca.Function:
@@ -96,6 +122,14 @@ def sample_function(system: HybridSystem, mode: Mode, k: int) -> ca.Function:
     if mode.lift is not None:
         x0, T = ca.SX.sym("x0", n), ca.SX.sym("T")
         X = lifted_flow(system, mode, x0, [T * j / (k + 1) for j in range(1, k + 1)])
+        return ca.Function(name, [x0, T, p], [ca.horzcat(*X)], ["x0", "T", "p"], ["X"])
+    if system.integrator == "rk":
+        x0, T = ca.SX.sym("x0", n), ca.SX.sym("T")
+        steps = max(1, -(-system.integrator_steps // (k + 1)))
+        X, x = [], x0
+        for _ in range(k):
+            x = rk4(system, mode, x, T / (k + 1), steps)
+            X.append(x)
         return ca.Function(name, [x0, T, p], [ca.horzcat(*X)], ["x0", "T", "p"], ["X"])
     grid = [j / (k + 1) for j in range(1, k + 1)]
     integ = _integrator(system, mode, grid)
@@ -117,4 +151,9 @@ def _integrator(system: HybridSystem, mode: Mode, grid) -> ca.Function:
     T = ca.SX.sym("T")
     dae = {"x": system.x, "p": ca.vertcat(T, system.p), "ode": T * mode.rhs}
     name = function_name("integrator", system.name, mode.name)
-    return ca.integrator(name, "cvodes", dae, 0.0, grid, dict(INTEGRATOR_OPTIONS))
+    if system.integrator == "cvodes":
+        return ca.integrator(name, "cvodes", dae, 0.0, grid, dict(INTEGRATOR_OPTIONS))
+    # the steps are per unit time; on a sample grid, per interval of it
+    intervals = 1 if not isinstance(grid, list) else len(grid)
+    steps = max(1, -(-system.integrator_steps // intervals))
+    return ca.integrator(name, "collocation", dae, 0.0, grid, {**COLLOCATION_OPTIONS, "number_of_finite_elements": steps})

@@ -28,7 +28,6 @@ from dataclasses import replace
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import brentq
 
 from . import palc
 from .bifurcations import interior_maximum, multiplier_tests
@@ -230,6 +229,8 @@ class OrbitFamily(Problem):
 
         def rate(t):
             return guards(flow(x, t, point.p)[0], point.p)[1][i] * d
+
+        from scipy.optimize import brentq  # here, not at import: SciPy's optimize costs 0.1 s of start-up
 
         ts = np.linspace(0.0, T, 4 * self.samples + 2)
         r = np.array([rate(t) for t in ts])

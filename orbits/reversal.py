@@ -59,7 +59,8 @@ def reversed_system(system: HybridSystem) -> HybridSystem:
         When nothing at all can be reversed (every transition skipped).
     """
     rev = HybridSystem(system.states.names, system.defaults, name=f"{system.name}_reversed",
-                       affine_flow=system.affine_flow)
+                       affine_flow=system.affine_flow, integrator=system.integrator,
+                       integrator_steps=system.integrator_steps)
     old = ca.vertcat(system.x, system.p)
     new = ca.vertcat(rev.x, rev.p)
 

@@ -241,8 +241,9 @@ class ShootingProblem:
         return Symbolic(z, p, X, T, ys, Phis, fys, hxs, cs, Ss, rates, ca.vertcat(*F), J, M, arcs)
 
     def polish_tolerance(self, tol: float) -> float:
-        """``tol`` for exact flows; for CVODES flows no less than their noise floor."""
-        return tol if self.exact else max(tol, INTEGRATOR_RESIDUAL_FLOOR)
+        """``tol`` for exact flows and fixed-step integrators (smooth maps); for CVODES flows no less than their
+        noise floor."""
+        return tol if self.exact or self.system.integrator != "cvodes" else max(tol, INTEGRATOR_RESIDUAL_FLOOR)
 
     # ------------------------------------------------------------------ scales
     def scales(self, z: np.ndarray, p: np.ndarray) -> Scales:

@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.integrate import DOP853, solve_ivp
 
 from .errors import ModelError, SimulationError, ZenoError
 from .functions import functions_of
@@ -184,6 +183,8 @@ class Stepper:
         if mode in self._augmented:
             M, z0, n = self._augmented[mode], self._start(mode, x0), self.system.n
             return np.array([(sla.expm(M * t) @ z0)[:n] for t in times]).reshape(times.size, -1)
+        from scipy.integrate import solve_ivp  # here, not at import: SciPy's integrate costs 0.2 s of start-up
+
         order = np.argsort(times)
         sol = solve_ivp(self._finite_rhs(mode), (0.0, float(times.max(initial=0.0))), np.asarray(x0, float),
                         method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
@@ -362,6 +363,8 @@ class Stepper:
         return rhs
 
     def _smooth_blocks(self, mode: str, x0: np.ndarray, t_max: float):
+        from scipy.integrate import DOP853
+
         solver = DOP853(self._finite_rhs(mode), 0.0, np.array(x0, dtype=float), t_max, rtol=1e-12, atol=1e-12,
                         max_step=self.max_step)
         while solver.status == "running":

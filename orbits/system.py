@@ -30,10 +30,14 @@ import numpy as np
 from .errors import ModelError
 from .forcing import Lift, forcing_of, lifted
 from .memo import Memo
+from .settings import integer
 
 Expr = ca.SX | float | int
 AFFINE_FLOWS = ("expm", "series")
 """How affine modes are flowed: :mod:`orbits.expm` (the default) or :mod:`orbits.series`."""
+INTEGRATORS = ("cvodes", "rk", "collocation")
+"""How other modes are flowed in shooting: CasADi's CVODES (adaptive BDF, the default), the classical RK4 in fixed
+steps as one SX graph, or CasADi's Legendre collocation (order 8), each with sensitivities (see :mod:`orbits.flows`)."""
 
 
 class SymbolSet(Sequence):
@@ -165,6 +169,12 @@ class HybridSystem:
         by the SX matrix exponential (:mod:`orbits.expm`) or by the resolvent series of Shen & Wang's
         integral equations (:mod:`orbits.series`). Both are exact to rounding; non-affine modes are
         integrated by CVODES either way, and the simulator keeps SciPy's ``expm``.
+    integrator : how non-affine modes are flowed in shooting and continuation (:data:`INTEGRATORS`):
+        ``"cvodes"`` (adaptive, tolerances 1e-12; its step control makes the flow map noisy near 1e-10),
+        ``"rk"`` or ``"collocation"`` (``integrator_steps`` fixed steps per segment: a smooth map, cheaper,
+        whose error against the true flow falls as steps⁻⁴ or steps⁻⁸; choose the steps for the accuracy
+        needed). The simulator (settling, verification) integrates with SciPy's DOP853 whatever is chosen.
+    integrator_steps : steps per segment of ``"rk"`` and ``"collocation"`` (default 40).
     units : optional ``{state or parameter name: unit}``, e.g. ``{"x": "m", "v": "m/s", "k": "N/m"}``;
         names without a unit are left out. Only labels: figures name their axes ``"x [m]"`` with them
         (:mod:`orbits.plotting`); nothing is converted or checked dimensionally.
@@ -183,6 +193,7 @@ class HybridSystem:
 
     def __init__(self, states: Sequence[str], params: Mapping[str, float] | None = None, name: str = "system",
                  affine_flow: str = "expm", units: Mapping[str, str] | None = None, time_unit: str | None = None,
+                 integrator: str = "cvodes", integrator_steps: int = 40,
                  forcing_period: float | str | Callable | None = None, phase: str = "phase"):
         if isinstance(states, str):
             raise ModelError("states must be a sequence of names, e.g. states=('x', 'v'), not one string")
@@ -221,6 +232,8 @@ class HybridSystem:
         self.cached = Memo()
         """Compiled objects of this system (CasADi Functions, shooting problems); emptied on every change."""
         self.affine_flow = affine_flow
+        self._integrator = ("cvodes", 40)
+        self.integrator, self.integrator_steps = integrator, integrator_steps
         self.reversal = None
         """For a system made by :meth:`reversed`, how it relates to the forward one (:class:`orbits.reversal.Reversal`)."""
 
@@ -234,6 +247,28 @@ class HybridSystem:
     def affine_flow(self) -> str:
         """``"expm"`` or ``"series"`` (see the class docstring); setting it empties :attr:`cached`."""
         return self._affine_flow
+
+    @property
+    def integrator(self) -> str:
+        """``"cvodes"``, ``"rk"`` or ``"collocation"`` (see the class docstring); setting it empties :attr:`cached`."""
+        return self._integrator[0]
+
+    @integrator.setter
+    def integrator(self, value: str) -> None:
+        if value not in INTEGRATORS:
+            raise ModelError(f"integrator must be one of {list(INTEGRATORS)}, got {value!r}")
+        self._integrator = (value, self._integrator[1])
+        self._changed()
+
+    @property
+    def integrator_steps(self) -> int:
+        """Fixed steps per segment of the ``"rk"`` and ``"collocation"`` integrators; setting it empties :attr:`cached`."""
+        return self._integrator[1]
+
+    @integrator_steps.setter
+    def integrator_steps(self, value: int) -> None:
+        self._integrator = (self._integrator[0], integer(value, "integrator_steps", least=1))
+        self._changed()
 
     @affine_flow.setter
     def affine_flow(self, value: str) -> None:

@@ -49,3 +49,16 @@ def test_general_element_of_shen_and_wang():
     np.testing.assert_allclose(f, plant.A @ x - plant.B * (0.0 + 1.0 * y), atol=1e-14)
     continuous = pwl_loop(plant, [0.0], [1.0, 2.0], [0.0, 0.0])
     assert not continuous.sliding_modes and {"up", "down"} <= set(continuous.events)
+
+
+@pytest.mark.parametrize("num, den", [([1.0], [1, 3, 3, 1]), ([2.0, 1.0], [1, 2, 5, 4]), ([0, 1.0], [1.0, 2.0, 1.0]),
+                                      ([1.0, -3.0], [2.0, 0.0, 1.0, 0.5])])
+def test_the_plant_realisation_is_scipys_controller_canonical_form(num, den):
+    """Plant.from_transfer_function builds the realisation itself (scipy.signal costs 0.3 s to import)."""
+    from scipy import signal
+
+    plant = Plant.from_transfer_function(num, den)
+    A, B, C, _ = signal.tf2ss(num, den)
+    np.testing.assert_allclose(plant.A, A, rtol=1e-15)
+    np.testing.assert_allclose(plant.B.ravel(), B.ravel(), rtol=1e-15)
+    np.testing.assert_allclose(plant.C.ravel(), C.ravel(), rtol=1e-15)

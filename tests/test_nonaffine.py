@@ -90,3 +90,31 @@ def test_non_affine_hysteresis_relay_against_a_solve_ivp_simulation():
         x, sign = r.y_events[0][0], -sign
         events.append(t)
     assert orbit.period == pytest.approx(events[-1] - events[-3], abs=1e-8)
+
+
+def vdp_period(integrator: str, steps: int) -> float:
+    s = vdp_system()
+    s.integrator, s.integrator_steps = integrator, steps
+    return orbits.find_orbit(s, x0=[0.0, 2.0], mode="vdp").period
+
+
+T_VDP = 6.663286859323130  # the published period for μ = 1
+
+
+def test_rk4_reaches_the_period_to_its_order():
+    """RK4 over fixed steps, error ∝ h⁴: 1000 steps per segment give the period to 1e-9, twice as many about 16×
+    closer (at least 8× here)."""
+    coarse, fine = abs(vdp_period("rk", 1000) - T_VDP), abs(vdp_period("rk", 2000) - T_VDP)
+    assert coarse < 1e-9 * T_VDP and fine < coarse / 8
+
+
+def test_collocation_reaches_the_period():
+    """CasADi's Legendre collocation (order 8 per step; its inner Newton solve limits it near 1e-11)."""
+    assert abs(vdp_period("collocation", 100) - T_VDP) < 1e-10 * T_VDP
+
+
+def test_the_integrator_setting_is_validated():
+    with pytest.raises(orbits.ModelError, match="integrator must be one of"):
+        orbits.HybridSystem(("x",), {}, integrator="euler")
+    with pytest.raises(orbits.ModelError, match="integrator_steps"):
+        orbits.HybridSystem(("x",), {}, integrator="rk", integrator_steps=0)
