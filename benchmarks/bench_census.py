@@ -110,5 +110,6 @@ def _row(label: str, seconds: float, c: orbits.Census, baseline: float, base_nam
     assert len(c.cycles) == 1 and c.cycles[0].is_stable and abs(c.cycles[0].period - orbit.period) < 1e-9, c.summary()
     assert c.basin_fractions.get("cycle 0") == 1.0, c.basin_fractions
     return Row(f"census relay loop, {n} starts: {label}", seconds / n, baseline, base_name,
+               target=1e-3 if "processes" in label else None,
                note=f"{n / seconds:.0f} starts/s; 1 stable cycle, residual {c.cycles[0].residual:.1e}, sources "
                f"{', '.join(c.sources[0])}; baseline period error {ivp_error:.1e}")

@@ -20,8 +20,9 @@ def kinked_saturation() -> orbits.HybridSystem:
 
 CASES = [
     ("relay loop (2 segments, 3 states), d", lambda: relay_loop(Plant.from_transfer_function([1.0], [1.0, 3.0, 3.0, 1.0])),
-     (0.1, 0.0, 0.0), "plus", "d", (0.2, 20.0), 500.0),
-    ("kinked saturation (6 segments, 3 states), k1", kinked_saturation, (0.0, 0.0, 0.05), "r2", "k1", (7.0, 40.0), 200.0),
+     (0.1, 0.0, 0.0), "plus", "d", (0.2, 20.0), 10_000.0),
+    ("kinked saturation (6 segments, 3 states), k1", kinked_saturation, (0.0, 0.0, 0.05), "r2", "k1", (7.0, 40.0),
+     3_000.0),
 ]
 
 

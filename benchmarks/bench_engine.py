@@ -1,6 +1,12 @@
-"""Engine speed: exact flow evaluation, warm Newton solve, cold find_orbit — beside SciPy baselines."""
+"""Engine speed: exact flow evaluation, warm Newton solve, cold find_orbit, the start-up of ``orbits find relay`` —
+beside SciPy baselines."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import scipy.linalg as sla
@@ -68,7 +74,36 @@ def run() -> list[Row]:
     rows.append(Row("relay orbit, warm Newton polish to 1e-12", per_call(warm), baseline,
                     "solve_ivp + events until the cycle settles", target=1e-3,
                     note=f"baseline period error {abs(period_ivp - orbit.period):.1e}, ours residual {orbit.residual:.1e}"))
-    rows.append(Row("relay orbit, cold find_orbit (settle+IPOPT+Newton)",
+    rows.append(Row("relay orbit, cold find_orbit (settle, Newton, verify)",
                     per_call(lambda: orbits.find_orbit(system, x0=[0.1, 0.0, 0.0], mode="plus"), repeat=3), baseline,
-                    "solve_ivp + events until the cycle settles"))
+                    "solve_ivp + events until the cycle settles", target=baseline / 5,
+                    note="target: 5× the baseline"))
+    rows.append(start_up())
     return rows
+
+
+BASELINE_SCRIPT = f"""
+import sys
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+from bench_engine import _relay, settle_with_solve_ivp
+print(settle_with_solve_ivp(_relay()[0]))
+"""
+
+
+def start_up() -> Row:
+    """``orbits find relay`` as a whole process (import, model, settle, solve, print), best of 3, beside a
+    process that imports NumPy and SciPy and settles the same loop with solve_ivp."""
+    def wall(command: list[str]) -> float:
+        best = float("inf")
+        for _ in range(3):
+            t0 = time.perf_counter()
+            subprocess.run(command, check=True, capture_output=True)
+            best = min(best, time.perf_counter() - t0)
+        return best
+
+    ours = wall([sys.executable, "-m", "orbits.cli", "find", "relay"])
+    importing = wall([sys.executable, "-c", "import orbits"])
+    baseline = wall([sys.executable, "-c", BASELINE_SCRIPT])
+    return Row("start-up: orbits find relay, a whole process", ours, baseline,
+               "python: import scipy, settle with solve_ivp", target=0.3,
+               note=f"of which import orbits {importing:.2f} s")

@@ -79,7 +79,7 @@ def run() -> list[Row]:
     brute_value = brute_eta_cr(alpha)
     brute = time.perf_counter() - t0
     rows = [Row("Shen & Wang: eta_cr at one ramp rate", ours, brute, "solve_ivp simulation + bisection in eta (to 1e-6)",
-                target=0.1, note=f"ours eta_cr = {ours_value:.12f}, brute force {brute_value:.7f}")]
+                target=0.02, note=f"ours eta_cr = {ours_value:.12f}, brute force {brute_value:.7f}")]
 
     alphas = np.linspace(0.005, 0.105, 200)
     t0 = time.perf_counter()
@@ -92,7 +92,7 @@ def run() -> list[Row]:
     brute_curve = (time.perf_counter() - t0) / len(sample) * len(alphas)
     gap = np.nanmax(np.abs(np.array(brute_sample) - curve[::40]))
     rows.append(Row("Shen & Wang: eta_cr curve at 200 ramp rates", ours_curve, brute_curve,
-                    f"brute force at {len(sample)} rates (to 1e-4), scaled to 200", target=5.0,
+                    f"brute force at {len(sample)} rates (to 1e-4), scaled to 200", target=200 * 0.5e-3,
                     note=f"{np.isfinite(curve).sum()} of 200 values; brute force differs by up to {gap:.2g} "
                     "(a basin edge, not existence)"))
     return rows

@@ -10,7 +10,8 @@ from pathlib import Path
 
 @dataclass
 class Row:
-    """One benchmark: our time and the baseline's, in seconds per call, and the target we hold to."""
+    """One benchmark: our figure and the baseline's (seconds per call, unless ``unit`` names another quantity where
+    less is better, such as "MB"), and the target we hold to."""
 
     name: str
     ours: float
@@ -18,6 +19,7 @@ class Row:
     baseline_name: str
     target: float | None = None
     note: str = ""
+    unit: str = "s"
 
     @property
     def ratio(self) -> float:
@@ -49,7 +51,9 @@ def per_call(fn, *, repeat: int = 5, min_time: float = 0.2) -> float:
     return best
 
 
-def fmt(seconds: float) -> str:
+def fmt(seconds: float, unit: str = "s") -> str:
+    if unit != "s":
+        return f"{seconds:.3g} {unit}"
     for unit, scale in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6)):
         if seconds >= scale:
             return f"{seconds / scale:.3g} {unit}"
@@ -61,8 +65,9 @@ def print_table(rows: list[Row]) -> None:
     print(head)
     print("-" * len(head))
     for r in rows:
-        target = fmt(r.target) if r.target is not None else "-"
-        print(f"{r.name:58s} {fmt(r.ours):>10s} {fmt(r.baseline):>10s} {_ratio(r.ratio):>8s} {target:>10s} {r.met:>4s}  "
+        target = fmt(r.target, r.unit) if r.target is not None else "-"
+        ours, baseline = fmt(r.ours, r.unit), fmt(r.baseline, r.unit)
+        print(f"{r.name:58s} {ours:>10s} {baseline:>10s} {_ratio(r.ratio):>8s} {target:>10s} {r.met:>4s}  "
               f"{r.baseline_name}{'; ' + r.note if r.note else ''}")
 
 

@@ -13,7 +13,10 @@ import bench_census
 import bench_continuation
 import bench_engine
 import bench_forcing
+import bench_integrators
 import bench_jit
+import bench_memory
+import bench_nosnoc
 import bench_series
 import bench_shen_wang
 from common import print_table, save
@@ -21,7 +24,7 @@ from common import print_table, save
 
 def main() -> None:
     rows = (bench_engine.run() + bench_continuation.run() + bench_shen_wang.run() + bench_series.run() + bench_jit.run()
-            + bench_census.run() + bench_forcing.run())
+            + bench_census.run() + bench_forcing.run() + bench_integrators.run() + bench_memory.run() + bench_nosnoc.run())
     print_table(rows)
     out = Path("out") / "benchmarks.csv"
     save(rows, out)

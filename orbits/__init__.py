@@ -38,11 +38,13 @@ from .shooting import Shooting, ShootingProblem, shooting_problem
 from .signature import Segment, Signature
 from .simulate import Crossing, Simulation, simulate
 from .stops import Stop
+from .streaming import BranchFile, stream_branch
 from .system import Event, HybridSystem, Mode, SlidingMode, Transition
 
 __all__ = [
     "AdmissibilityError",
     "Branch",
+    "BranchFile",
     "BranchEvent",
     "BranchPoint",
     "Box",
@@ -94,6 +96,7 @@ __all__ = [
     "find_orbit",
     "shooting_problem",
     "simulate",
+    "stream_branch",
     "survey",
     "switch_branch",
     "zoh",

@@ -338,23 +338,36 @@ def census(system: HybridSystem, starts: Box | Sequence, *, params: Mapping[str,
 
     Parameters
     ----------
-    system : the model.
-    starts : an :class:`Box` (modes from the declared regions) or a sequence of ``(x0, mode)`` pairs.
-    params : parameter overrides ({name: value}).
-    t_max : horizon of each simulation (default :func:`orbits.guess.default_horizon`).
-    rtol : relative tolerance of the first-return test that recognises a settled cycle.
-    reverse : also simulate each start in reverse time (:meth:`orbits.HybridSystem.reversed`).
-    deflation : run deflated Newton on every signature found.
-    seeds : extra guesses (:class:`orbits.Guess`), e.g. describing-function seeds.
-    folds : ``(parameter, (low, high))``: continue every cycle found in that parameter within the bounds;
+    system
+        the model.
+    starts
+        an :class:`Box` (modes from the declared regions) or a sequence of ``(x0, mode)`` pairs.
+    params
+        parameter overrides ({name: value}).
+    t_max
+        horizon of each simulation (default :func:`orbits.guess.default_horizon`).
+    rtol
+        relative tolerance of the first-return test that recognises a settled cycle.
+    reverse
+        also simulate each start in reverse time (:meth:`orbits.HybridSystem.reversed`).
+    deflation
+        run deflated Newton on every signature found.
+    seeds
+        extra guesses (:class:`orbits.Guess`), e.g. describing-function seeds.
+    folds
+        ``(parameter, (low, high))``: continue every cycle found in that parameter within the bounds;
         where its branch comes back to the census's value (past a fold), the orbit there is solved and added
         (source ``"fold"``): the saddle or unstable partner of a cycle that the fold joins it to.
-    solver : the :class:`Shooting` for cycles reached forward (seeds and reverse cycles use its Newton).
-    workers, scheduler, progress : as for :func:`orbits.chart`: 1 serial, None or > 1 local processes,
+    solver
+        the :class:`Shooting` for cycles reached forward (seeds and reverse cycles use its Newton).
+    workers, scheduler, progress
+        as for :func:`orbits.chart`: 1 serial, None or > 1 local processes,
         ``scheduler="tcp://..."`` a Dask cluster; a progress bar over starts.
-    timeout : seconds to reach the Dask scheduler and find a worker there (default
+    timeout
+        seconds to reach the Dask scheduler and find a worker there (default
         :data:`orbits.jobs.CONNECT_TIMEOUT`).
-    resume : a partial census (an interrupted run's, :attr:`Census.is_partial`) of the same system, starts,
+    resume
+        a partial census (an interrupted run's, :attr:`Census.is_partial`) of the same system, starts,
         parameters, horizon and reverse setting: its starts are not surveyed again.
 
     Returns

@@ -127,14 +127,22 @@ def chart(task: Callable[[float, float], float], x: tuple[str, Sequence[float]],
 
     Parameters
     ----------
-    task : callable(x, y) -> float, picklable.
-    x, y : (name, values): the parameter of each axis and its 1-D grid.
-    workers : 1 serially in this process; None (default, all cores) or > 1 a process pool on the local cores.
-    scheduler : ``"tcp://host:port"``: the rows go to an existing Dask cluster (``dask.distributed``).
-    progress : a bar over rows (None: only on a terminal).
-    label : what the values are (the colour bar's label).
-    resume : a partial chart of the same grid (an interrupted run's): its rows are kept, the rest computed.
-    timeout : seconds to reach the Dask scheduler and find a worker there (default
+    task
+        callable(x, y) -> float, picklable.
+    x, y
+        (name, values): the parameter of each axis and its 1-D grid.
+    workers
+        1 serially in this process; None (default, all cores) or > 1 a process pool on the local cores.
+    scheduler
+        ``"tcp://host:port"``: the rows go to an existing Dask cluster (``dask.distributed``).
+    progress
+        a bar over rows (None: only on a terminal).
+    label
+        what the values are (the colour bar's label).
+    resume
+        a partial chart of the same grid (an interrupted run's): its rows are kept, the rest computed.
+    timeout
+        seconds to reach the Dask scheduler and find a worker there (default
         :data:`orbits.jobs.CONNECT_TIMEOUT`).
 
     Returns

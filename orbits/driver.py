@@ -17,6 +17,7 @@ the same point seen through the tangency and is folded into its description.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -35,6 +36,10 @@ RETRY = "retry"
 """What :meth:`ContIterable.cut` (in place of a bound) and :meth:`EventFinder.events_between` return when the
 step is to be retried shorter: a landing failed, or the step jumped to another part of the solution set."""
 LEFT_STRETCH = "the corrector left the stretch"
+
+RECENT = 8
+"""Points a streamed run keeps in memory besides its first (:class:`RecentPoints`): the stop rules and the
+homoclinic extrapolation look back at most five."""
 
 COINCIDENT = 1e-7
 """Relative distance in the curve's coordinate below which a fold or branch point and an admissibility
@@ -108,6 +113,27 @@ class ContState:
     changes: int = 0
 
 
+class RecentPoints(list):
+    """A run's points when they are kept elsewhere (:mod:`orbits.streaming`): the first and the last ``keep``
+    are held (the stop rules look back at most five points), each appended point is handed to ``sink``, and
+    ``len`` counts them all."""
+
+    def __init__(self, first: BranchPoint, keep: int, sink: Callable[[BranchPoint], None]):
+        super().__init__([first])
+        self.keep, self.sink, self.count = keep, sink, 1
+        sink(first)
+
+    def append(self, point: BranchPoint) -> None:
+        super().append(point)
+        self.count += 1
+        self.sink(point)
+        if super().__len__() > self.keep + 1:
+            del self[1]
+
+    def __len__(self) -> int:
+        return self.count
+
+
 class ContIterable:
     """Continuation of ``problem`` from ``start`` in ``direction`` (+1/−1 along the curve's coordinate).
 
@@ -124,12 +150,16 @@ class ContIterable:
         the user's events, located like the built-ins.
     label : str
         the progress bar's text.
+    sink : callable(BranchPoint), optional
+        receives every point of the run as it is added; then ``state.points`` holds only the first and the
+        last few (:class:`RecentPoints`): a branch streamed to disk in flat memory.
 
     Iterating yields each accepted point; afterwards ``state`` holds points, events and the stop.
     """
 
     def __init__(self, problem: Problem, start: BranchPoint, settings, direction: int, *, solver: Shooting,
-                 user_tests: tuple[TestFunction, ...] = (), label: str = ""):
+                 user_tests: tuple[TestFunction, ...] = (), label: str = "",
+                 sink: Callable[[BranchPoint], None] | None = None):
         self.settings, self.direction, self.solver, self.user_tests = settings, direction, solver, user_tests
         self.label = label or problem.parameter
         self.parameter = problem.parameter
@@ -139,8 +169,9 @@ class ContIterable:
         if start.tangent[k] * direction < 0:  # the tangent-dependent tests flip with it
             start = self.valued(problem.point(problem.corrected(problem.u_of(start), -start.tangent)))
         self.first_amplitude = float(np.max(start.amplitude)) if start.amplitude.size else 1.0
+        points = [start] if sink is None else RecentPoints(start, RECENT, sink)
         self.state = ContState(problem, palc.Marcher(problem.G, problem.u_of(start), start.tangent,
-                                                     problem.steps(settings.steps)), start, [start])
+                                                     problem.steps(settings.steps)), start, points)
         self.finder = EventFinder(self.state, settings, user_tests, self.valued, self.first_amplitude)
 
     # ------------------------------------------------------------------ the loop

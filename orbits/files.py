@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import ModelError
 
-SUFFIXES = (".json", ".csv")
+SUFFIXES = (".json", ".jsonl", ".csv")
 
 
 def result_path(path: str | os.PathLike, suffix: str) -> Path:

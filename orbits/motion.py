@@ -101,11 +101,16 @@ def survey(system: HybridSystem, x0, mode: str, p: np.ndarray, *, t_max: float |
 
     Parameters
     ----------
-    system, x0, mode, p : the system, the start state (n,), its mode and the parameter vector.
-    t_max : horizon; default :func:`orbits.guess.default_horizon`.
-    rtol : relative tolerance of the first-return test.
-    max_events : the run stops (undecided or aperiodic) after this many events.
-    seeds : whether to collect near-recurrences of the transient.
+    system, x0, mode, p
+        the system, the start state (n,), its mode and the parameter vector.
+    t_max
+        horizon; default :func:`orbits.guess.default_horizon`.
+    rtol
+        relative tolerance of the first-return test.
+    max_events
+        the run stops (undecided or aperiodic) after this many events.
+    seeds
+        whether to collect near-recurrences of the transient.
 
     Returns
     -------

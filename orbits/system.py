@@ -161,32 +161,44 @@ class HybridSystem:
 
     Parameters
     ----------
-    states : names of the state variables, in order.
-    params : ``{name: default value}``; every parameter is a CasADi symbol in the expressions and a
+    states
+        names of the state variables, in order.
+    params
+        ``{name: default value}``; every parameter is a CasADi symbol in the expressions and a
         number at solve time (defaults, overridden by ``params=`` of the solver calls).
-    name : a label used in messages and results.
-    affine_flow : ``"expm"`` (default) or ``"series"``: how the flow maps of affine modes are evaluated,
+    name
+        a label used in messages and results.
+    affine_flow
+        ``"expm"`` (default) or ``"series"``: how the flow maps of affine modes are evaluated,
         by the SX matrix exponential (:mod:`orbits.expm`) or by the resolvent series of Shen & Wang's
         integral equations (:mod:`orbits.series`). Both are exact to rounding; non-affine modes are
         integrated by CVODES either way, and the simulator keeps SciPy's ``expm``.
-    integrator : how non-affine modes are flowed in shooting and continuation (:data:`INTEGRATORS`):
+    integrator
+        how non-affine modes are flowed in shooting and continuation (:data:`INTEGRATORS`):
         ``"cvodes"`` (adaptive, tolerances 1e-12; its step control makes the flow map noisy near 1e-10),
         ``"rk"`` or ``"collocation"`` (``integrator_steps`` fixed steps per segment: a smooth map, cheaper,
         whose error against the true flow falls as steps⁻⁴ or steps⁻⁸; choose the steps for the accuracy
         needed). The simulator (settling, verification) integrates with SciPy's DOP853 whatever is chosen.
-    integrator_steps : steps per segment of ``"rk"`` and ``"collocation"`` (default 40).
-    units : optional ``{state or parameter name: unit}``, e.g. ``{"x": "m", "v": "m/s", "k": "N/m"}``;
+    integrator_steps
+        steps per segment of ``"rk"`` and ``"collocation"`` (default 40).
+    units
+        optional ``{state or parameter name: unit}``, e.g. ``{"x": "m", "v": "m/s", "k": "N/m"}``;
         names without a unit are left out. Only labels: figures name their axes ``"x [m]"`` with them
         (:mod:`orbits.plotting`); nothing is converted or checked dimensionally.
-    time_unit : optional unit of time, e.g. ``"s"``: labels the period and the durations (``"period [s]"``).
+    time_unit
+        optional unit of time, e.g. ``"s"``: labels the period and the durations (``"period [s]"``).
         A separate argument, not a key of ``units``, so that a state or parameter may be called ``time``.
-    forcing_period : optional period T_f of a time-periodic forcing: a positive number, the name of a
+    forcing_period
+        optional period T_f of a time-periodic forcing: a positive number, the name of a
         parameter, or a callable of the parameters giving it (``lambda p: 2 * ca.pi / p.omega``). The phase θ
         (t mod T_f) is then the last state, named ``phase``, with θ' = 1 in every mode (give the fields of the
         other states only); use :attr:`time` in fields, guards and resets. Harmonic
         terms cos(kωθ + b), sin(kωθ + b), ω = 2π/T_f, keep a mode exact (see :mod:`orbits.forcing`).
-    phase : the name of the phase state (default ``"phase"``).
+    phase
+        the name of the phase state (default ``"phase"``).
 
+    Notes
+    -----
     ``system.states`` and ``system.params`` give the SX symbols (``x, v = system.states``;
     ``system.params.k`` or ``system.params["k"]``).
     """
@@ -442,16 +454,24 @@ class HybridSystem:
 
         Parameters
         ----------
-        name : the impact event's name (and the prefix of the sticking mode and the release event).
-        gap : h(x, p), ≥ 0 where the motion is admissible; independent of ``velocity``.
-        position : the state h depends on and the impact does not change (the body's coordinate along the
+        name
+            the impact event's name (and the prefix of the sticking mode and the release event).
+        gap
+            h(x, p), ≥ 0 where the motion is admissible; independent of ``velocity``.
+        position
+            the state h depends on and the impact does not change (the body's coordinate along the
             normal); the release's projection corrects it by a Newton step q ← q − h/h_q.
-        velocity : the state the impact changes; ḣ must be affine in it with ∂ḣ/∂v ≠ 0.
-        restitution : r in [0, 1], a number or an expression of the parameters.
-        mode : the free-flight mode.
-        stick : build the sticking mode and its release. Without it, impacts that accumulate (complete
+        velocity
+            the state the impact changes; ḣ must be affine in it with ∂ḣ/∂v ≠ 0.
+        restitution
+            r in [0, 1], a number or an expression of the parameters.
+        mode
+            the free-flight mode.
+        stick
+            build the sticking mode and its release. Without it, impacts that accumulate (complete
             chattering) raise :class:`orbits.ZenoError` in a simulation.
-        time_scale : the surface's time scale τ_s(p) (1/ω for a surface oscillating at ω), a number or an
+        time_scale
+            the surface's time scale τ_s(p) (1/ω for a surface oscillating at ω), a number or an
             expression of the parameters: the simulator's event search resolves it, and the closed form of the
             accumulation is applied only once the chatter is short against it. Default: 1/ω of the forcing
             when the gap depends on a forced system's phase, else none (a fixed surface).
@@ -461,6 +481,8 @@ class HybridSystem:
         orbits.impacts.Impact
             the names and expressions built; also in ``system.impacts[name]``.
 
+        Notes
+        -----
         The sticking mode has only the release among its transitions: add the others it needs yourself
         (a clock's tick: ``add_transition(f"{name}_stick", "tick", f"{name}_stick", reset=...)``).
         """
