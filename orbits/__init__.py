@@ -14,6 +14,7 @@ from .census import Box, Census, CensusMeasure, Equilibrium, Outcome, census
 from .charts import Chart, chart
 from .codim2 import Curve, continue_event
 from .continuation import Continuation, continuation, resume_branch, switch_branch
+from .control import Check, describing_function_check, from_control
 from .errors import (
     AdmissibilityError,
     ClusterError,
@@ -49,6 +50,7 @@ __all__ = [
     "BranchPoint",
     "Box",
     "Census",
+    "Check",
     "CensusMeasure",
     "Chart",
     "ClusterError",
@@ -93,6 +95,8 @@ __all__ = [
     "continue_period",
     "resume_branch",
     "delayed_feedback",
+    "describing_function_check",
+    "from_control",
     "find_orbit",
     "shooting_problem",
     "simulate",

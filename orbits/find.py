@@ -32,8 +32,9 @@ def find_orbit(system: HybridSystem, signature: Sequence | None = None, x0=None,
                solver: Shooting | None = None, t_max: float | None = None) -> Orbit:
     """Find a periodic orbit of ``system``.
 
-    - No ``signature``: simulate from ``x0`` in ``mode`` until the motion settles onto a cycle
-      (:func:`orbits.guess.settle`, up to ``t_max``) and take signature and guess from it.
+    - No ``signature``: simulate from ``x0`` in ``mode`` (neither given: the system's ``default_start``) until
+      the motion settles onto a cycle (:func:`orbits.guess.settle`, up to ``t_max``) and take signature and
+      guess from it.
     - A ``signature`` and ``x0``: follow the signature once from x0 (the start of segment 1).
     - A ``signature`` with ``states`` (N, n) and ``durations`` (N,): use them as the guess.
 
@@ -46,6 +47,8 @@ def find_orbit(system: HybridSystem, signature: Sequence | None = None, x0=None,
     if t_max is not None:
         settings.positive(t_max, "t_max")
     p = system.param_values(params)
+    if signature is None and x0 is None and mode is None and system.default_start is not None:
+        x0, mode = system.default_start
     if signature is None and x0 is not None and mode is not None:
         early = early_orbit(system, x0, mode, p, solver, t_max)
         if early is not None:

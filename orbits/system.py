@@ -246,6 +246,9 @@ class HybridSystem:
         self.affine_flow = affine_flow
         self._integrator = ("cvodes", 40)
         self.integrator, self.integrator_steps = integrator, integrator_steps
+        self.default_start: tuple[np.ndarray, str] | None = None
+        """``(x0, mode)`` that :func:`orbits.find_orbit` starts from when given neither (set by builders such as
+        :func:`orbits.from_control`; None: no default)."""
         self.reversal = None
         """For a system made by :meth:`reversed`, how it relates to the forward one (:class:`orbits.reversal.Reversal`)."""
 
