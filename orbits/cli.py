@@ -254,7 +254,7 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="the studies' short forms (minutes instead of an hour)")
     rep.add_argument("--out", default="out", help="output folder (default: out)")
     rep.add_argument("--only", nargs="*", help="run only these studies (shen_wang ruderman kollar_stepan "
-                     "kollar_stepan_sampled); the report covers whatever outputs exist")
+                     "kollar_stepan_sampled forced describing_functions); the report covers whatever outputs exist")
     rep.add_argument("--resume", action="store_true", help="skip the studies that already ran to completion in OUT "
                      "in the same form (after an interrupted run)")
     rep.set_defaults(run=_reproduce)

@@ -213,6 +213,16 @@ class Element:
         return describing_function(self.kind, A, **v)
 
 
+def element_of(kind: str, values: dict):
+    """The nonlinearity for python-control's describing-function analysis: an :class:`Element`, or for the
+    backlash python-control's ``friction_backlash_nonlinearity`` (whose N(A) it knows)."""
+    if kind == "backlash":
+        import control
+
+        return control.friction_backlash_nonlinearity(values["b"])
+    return Element(kind, values)
+
+
 @dataclass(frozen=True)
 class Check:
     """What :func:`describing_function_check` found: ``frame`` (one row per prediction and per exact cycle), the
@@ -270,8 +280,9 @@ class Check:
         return ax
 
     @property
-    def element(self) -> Element:
-        return Element(self.kind, self.values)
+    def element(self):
+        """The nonlinearity as python-control's analysis takes it (its own object for the backlash)."""
+        return element_of(self.kind, self.values)
 
 
 def describing_function_check(H, nonlinearity, *, amplitudes: Sequence[float] | None = None, starts: int = 64,
@@ -324,8 +335,7 @@ def describing_function_check(H, nonlinearity, *, amplitudes: Sequence[float] | 
         A = A[A > width]
     else:
         A = width * (1 + np.logspace(-8, 4, 1200)) if width > 0 else scale * np.logspace(-3, 3, 1200)
-    F = control.friction_backlash_nonlinearity(values["b"]) if kind == "backlash" else Element(kind, values)
-    response = control.describing_function_response(H, F, A, warn_nyquist=False)
+    response = control.describing_function_response(H, element_of(kind, values), A, warn_nyquist=False)
     predictions = distinct([(float(a), float(w)) for a, w in (response.intersections or [])
                             if np.isfinite(a) and np.isfinite(w) and a > 0 and w > 0])
     seeds = describing_function_seeds(system, kind, **values) if kind in SEEDED else []

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import json
 import os
+from array import array
+from itertools import chain, islice
 from collections.abc import Callable, Iterator, Mapping
 
 from .branch import Branch, BranchEvent, BranchPoint
@@ -131,7 +133,8 @@ class BranchFile:
     def __init__(self, path: str | os.PathLike, system: HybridSystem | None = None):
         self.path = result_path(path, ".jsonl")
         self.system = system
-        self.offsets: dict[str, list[int]] = {"forward": [], "backward": []}
+        # 8 bytes per point (a list of ints would hold 36): the index is all a BranchFile keeps of its points
+        self.offsets: dict[str, array] = {"forward": array("q"), "backward": array("q")}
         self.leg_events: dict[str, list[BranchEvent]] = {"forward": [], "backward": []}
         self.stops: dict[str, Stop] = {}
         try:
@@ -173,10 +176,10 @@ class BranchFile:
         both = self.offsets["forward"] and self.offsets["backward"]
         return len(self.offsets["forward"]) + len(self.offsets["backward"]) - (1 if both else 0)
 
-    def _order(self) -> list[int]:
+    def _order(self) -> Iterator[int]:
         """Line offsets in branch order: the backward leg reversed (its start shared with the forward leg)."""
         back, fwd = self.offsets["backward"], self.offsets["forward"]
-        return list(reversed(back)) + (fwd[1:] if back else fwd)
+        return chain(reversed(back), islice(fwd, 1 if back else 0, None))
 
     def __iter__(self) -> Iterator[BranchPoint]:
         names = None if self.system is None else self.system.params.names

@@ -35,4 +35,6 @@ STUDIES = (
     Study("forced", "Forced systems — the PWM buck converter's period-doubling cascade and a ball on a vibrating table",
           "forced", "summary.md", ("buck_orbit.png", "buck_cascade.png", "buck_diagram.png", "ball_branches.png",
                                    "ball_chattering.png", "ball_motion.png")),
+    Study("describing_functions", "Describing functions beside the exact cycles — right, off, and wrong about existence",
+          "describing_functions", "summary.md", ("nyquist.png", "hysteresis_sweep.png")),
 )

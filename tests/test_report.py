@@ -31,6 +31,7 @@ TABLES = {
     "forced": ("buck_events.csv", "buck_branches.csv", "buck_feigenbaum.csv", "buck_diagram.csv",
                "buck_diagram_check.csv", "ball_branch.csv", "ball_events.csv", "ball_determinants.csv",
                "ball_feigenbaum.csv", "ball_chattering.csv"),
+    "describing_functions": ("loops.csv", "astrom.csv", "hysteresis_sweep.csv"),
 }
 
 NEGATIVE = ("not confirmed", "not consistent", "not exact", "contradicted", "failed", "disagree", "differs",
