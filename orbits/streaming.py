@@ -20,8 +20,8 @@ from __future__ import annotations
 import json
 import os
 from array import array
-from itertools import chain, islice
 from collections.abc import Callable, Iterator, Mapping
+from itertools import chain, islice
 
 from .branch import Branch, BranchEvent, BranchPoint
 from .continuation import Continuation, checked_solver
