@@ -21,7 +21,7 @@ nav:
       - Forced systems and the strobe: tutorials/forced.md
       - Continuation, events, codim-2, branch switching: tutorials/continuation.md
       - Census, what it searches: tutorials/census.md
-      # - python-control: tutorials/python_control.md
+      - From python-control, describing functions: tutorials/python_control.md
   - Command line: cli.md
   - API reference:
       - Overview: api/index.md
@@ -33,6 +33,7 @@ nav:
       - Census: api/census.md
       - Charts: api/charts.md
       - Maps and sampled data: api/maps.md
+      - Control loops: api/control.md
       - Errors: api/errors.md
 
 markdown_extensions:

@@ -187,6 +187,18 @@ class Branch:
     def __len__(self) -> int:
         return len(self.points)
 
+    def _repr_html_(self) -> str:
+        from .notebook import card
+
+        name = self.system.name if self.system is not None else "?"
+        values = self.values
+        return card(f"{type(self).__name__} of {name} in {self.parameter}", [
+            ("points", f"{len(self.points)}"), (self.parameter, f"{values.min():.10g} … {values.max():.10g}"
+                                                if values.size else "—"),
+            ("events", "; ".join(f"{e.kind} at {e.value:.10g}" for e in self.events) or "none"),
+            *[(f"{side} end", str(stop)) for side, stop in self.stops.items()]],
+            (lambda ax: self.plot("period", ax=ax)) if len(self.points) >= 2 else None)
+
     def __repr__(self) -> str:
         kinds = ", ".join(f"{e.kind}@{e.value:.8g}" for e in self.events)
         return (f"{type(self).__name__}({self.parameter}: {len(self.points)} points, events [{kinds}], "

@@ -193,6 +193,17 @@ class Census:
         return pd.DataFrame(rows, columns=["cycle", "period", "is_stable", "max_multiplier", "n_segments", "signature",
                                            "sources", "basin_fraction"])
 
+    def _repr_html_(self) -> str:
+        from .notebook import card
+
+        names = self.system.states.names
+        rows = [("searched", self.summary())] + [
+            (f"cycle {i}", f"period {c.period:.10g}, {'stable' if c.is_stable else 'unstable'}, "
+                           f"{len(c.signature)} segments, found by {', '.join(src)}")
+            for i, (c, src) in enumerate(zip(self.cycles, self.sources))]
+        return card(f"Census of {self.system.name}", rows,
+                    (lambda ax: self.plot(names[0], names[1], ax=ax)) if len(names) >= 2 else None)
+
     def summary(self) -> str:
         """One sentence: what was searched, what was found, and what that does not exclude."""
         s = self.searched

@@ -98,6 +98,15 @@ def _interrupted(exc: Interrupted, args) -> str:
     return f"{exc}; the partial result is saved in {path}{again}"
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("orbits")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "(not installed)"
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse's parser with its usage errors as one line on stderr (exit 2), as every other bad input."""
 
@@ -110,6 +119,7 @@ def _parser() -> argparse.ArgumentParser:
                                      "Filippov systems, found exactly by multiple shooting.",
                                      epilog="Run 'orbits COMMAND --help' for a command's options.")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
+    parser.add_argument("--version", action="version", version=f"orbits {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     def model_args(p, optional: bool = False):

@@ -166,6 +166,13 @@ class Curve(Branch):
 
         return plot_curve(self, x=x, y=y, ax=ax, label=label, **options)
 
+    def _repr_html_(self) -> str:
+        from .notebook import card
+
+        return card(f"Curve of {self.kind} in ({', '.join(self.parameters)})", [
+            ("points", f"{len(self.points)}"), *[(f"{side} end", str(stop)) for side, stop in self.stops.items()]],
+            (lambda ax: self.plot(ax=ax)) if len(self.points) >= 2 else None)
+
     def __repr__(self) -> str:
         stops = {k: str(v) for k, v in self.stops.items()}
         return f"Curve({self.kind} in ({', '.join(self.parameters)}): {len(self.points)} points, stops {stops})"

@@ -30,6 +30,7 @@ import numpy as np
 
 from .census import Box, Census, census
 from .errors import ModelError
+from .extras import require
 from .lure import (
     Plant,
     deadzone_loop,
@@ -56,11 +57,7 @@ SAME_PERIOD = 0.25
 def plant_of(H) -> Plant:
     """The realisation (A, B, C) of a SISO python-control LTI (``TransferFunction`` or ``StateSpace``), strictly
     proper; a ModelError otherwise."""
-    try:
-        import control
-    except ImportError:
-        raise ModelError("python-control is not installed: pip install 'orbits[control]' (or pip install control)") \
-            from None
+    control = require("control", "control", "a python-control loop")
     if not isinstance(H, control.LTI):
         raise ModelError(f"H must be a python-control LTI system (control.tf or control.ss), got {type(H).__name__}")
     if H.ninputs != 1 or H.noutputs != 1:
@@ -320,8 +317,7 @@ def describing_function_check(H, nonlinearity, *, amplitudes: Sequence[float] | 
     ModelError
         as :func:`from_control`.
     """
-    import control
-
+    control = require("control", "control", "describing_function_check")
     kind, values = nonlinearity_of(nonlinearity, params)
     system = from_control(H, kind, **values)
     x0, _ = system.default_start

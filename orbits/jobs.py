@@ -14,6 +14,7 @@ from typing import Any
 
 from . import interrupts
 from .errors import ClusterError, Interrupted, ModelError
+from .extras import require
 from .progress import progress_bar
 from .settings import flag, integer, positive
 
@@ -107,7 +108,7 @@ def _on_processes(fn, jobs, todo, workers: int, record) -> None:
 
 
 def _on_dask(fn, jobs, todo, scheduler: str, timeout: float | None, record) -> None:
-    from dask.distributed import as_completed as dask_completed
+    dask_completed = require("dask.distributed", "dask", "a Dask scheduler").as_completed
 
     with connect(scheduler, timeout) as client:
         futures = {client.submit(fn, jobs[i], pure=False): i for i in todo}
@@ -127,7 +128,7 @@ def connect(address: str, timeout: float | None = None):
     """
     import threading
 
-    from dask.distributed import Client
+    Client = require("dask.distributed", "dask", "a Dask scheduler").Client
 
     limit = positive(timeout, "timeout", allow_none=True) or CONNECT_TIMEOUT
     if not isinstance(address, str) or "://" not in address and ":" not in address:

@@ -221,6 +221,31 @@ class Orbit:
             "stable": self.is_stable,
         }
 
+    def _repr_html_(self) -> str:
+        from .notebook import card, numbers
+        from .plotting import axis_label
+
+        names = self.system.states.names
+
+        def draw(ax):
+            t, X = self.sample(400)
+            if len(names) >= 2:
+                ax.plot(X[:, 0], X[:, 1], "k-", lw=1.2)
+                ax.set_xlabel(axis_label(self.system, names[0]))
+                ax.set_ylabel(axis_label(self.system, names[1]))
+            else:
+                ax.plot(t, X[:, 0], "k-", lw=1.2)
+                unit = self.system.time_unit
+                ax.set_xlabel(f"t [{unit}]" if unit else "t")
+                ax.set_ylabel(axis_label(self.system, names[0]))
+
+        return card(f"Orbit of {self.system.name}", [
+            ("period", f"{self.period:.12g}"), ("signature", str(self.signature)),
+            ("durations", numbers(self.durations, ".10g")), ("multipliers", numbers(self.multipliers)),
+            ("|multipliers|", numbers(abs(m) for m in self.multipliers)), ("stable", "yes" if self.is_stable else "no"),
+            ("residual", f"{self.residual:.1e}"), ("params", ", ".join(f"{k} = {v:g}" for k, v in self.params.items()))],
+            draw)
+
     def __repr__(self) -> str:
         mu = ", ".join(f"{m.real:.6g}{m.imag:+.3g}j" if abs(m.imag) > 0 else f"{m.real:.6g}" for m in self.multipliers)
         return (f"Orbit(period={self.period:.12g}, signature={self.signature}, residual={self.residual:.1e}, "

@@ -24,6 +24,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from .errors import Interrupted, ModelError, OrbitsError
+from .extras import require
 from .files import atomic_write
 from .progress import progress_bar
 
@@ -78,6 +79,7 @@ def reproduce(out: Path | str = "out", quick: bool = False, only: list[str] | No
     """
     from orbits.studies import STUDIES
 
+    require("markdown", "report", "the report")  # before the studies run, not after
     out = Path(out)
     names = [s.name for s in STUDIES]
     chosen = [s for s in STUDIES if not only or s.name in only]
@@ -224,9 +226,7 @@ def markdown_html(text: str) -> str:
     """HTML of a study's Markdown summary with any raw HTML in it shown as text, not run: the page embeds
     what a study wrote, and a study is code that may print anything (python-markdown's raw-HTML block
     and inline parsers are taken out; tables stay)."""
-    import markdown
-
-    md = markdown.Markdown(extensions=["tables"])
+    md = require("markdown", "report", "the report").Markdown(extensions=["tables"])
     md.preprocessors.deregister("html_block")
     md.inlinePatterns.deregister("html")
     return md.convert(text)

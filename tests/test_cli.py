@@ -234,3 +234,18 @@ def test_a_cycle_the_simulation_meets_after_two_turns_is_returned_once():
     assert orbit.period == pytest.approx(1.0, rel=1e-12) and len(orbit.signature) == 1
     assert orbit.states[0, 0] == pytest.approx(x_star, abs=1e-12)
     assert orbit.multipliers[0].real == pytest.approx(0.1 - 2 * x_star, abs=1e-10)
+
+
+def test_the_version_is_printed(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and capsys.readouterr().out.strip() == f"orbits {version('orbits')}"
+
+
+def test_a_missing_optional_group_names_what_to_install():
+    from orbits.extras import require
+
+    with pytest.raises(orbits.ModelError, match=r"pip install 'orbits\[dask\]'"):
+        require("no_such_module_of_orbits.distributed", "dask", "a Dask scheduler")
