@@ -90,7 +90,11 @@ def early_orbit(system: HybridSystem, x0, mode: str, p: np.ndarray, solver: Shoo
     except OrbitsError:
         return None
     settled = float(np.sum(guess.durations))
-    if not orbit.is_stable or abs(orbit.period - settled) > 0.1 * settled:
+    try:
+        stable = orbit.is_stable
+    except ValueError:  # the solution collapsed onto a rest point: the careful path says what the motion does
+        return None
+    if not stable or abs(orbit.period - settled) > 0.1 * settled:
         return None
     return orbit.primitive()
 

@@ -44,3 +44,17 @@ def chattering_relay() -> orbits.HybridSystem:
     s.add_transition("minus", "up", "plus")
     s.add_transition("plus", "down", "minus")
     return s
+
+
+def relay1(w: float = 1.0, state: str = "x", name: str = "relay1", **options) -> orbits.HybridSystem:
+    """ẋ = w (−x ± a) switching at x = ±a/2 (a relay with hysteresis around a first-order lag): the cycle has
+    durations ln 3 / w each, for every a > 0 (from x = ∓a/2 towards ±a, the gap shrinks from 3a/2 to a/2)."""
+    s = orbits.HybridSystem((state,), {"a": 1.0}, name=name, **options)
+    x, a = s.states[0], s.params.a
+    s.add_mode("up", [w * (-x + a)])
+    s.add_mode("down", [w * (-x - a)])
+    s.add_event("hi", x - a / 2, +1)
+    s.add_event("lo", x + a / 2, -1)
+    s.add_transition("up", "hi", "down")
+    s.add_transition("down", "lo", "up")
+    return s

@@ -44,6 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
+from helpers import relay1
+
 ROOT = Path(__file__).resolve().parent.parent
 ORBITS = ROOT / ".venv" / "bin" / "orbits"
 SCRATCH = Path("/tmp/probe_work")
@@ -83,21 +85,6 @@ def R(description: str, run, check: Callable) -> tuple:
 
 # ====================================================================== systems with known answers
 LN3 = math.log(3.0)
-
-
-def relay1(w: float = 1.0, state: str = "x", **options):
-    """ẋ = w (−x ± a) switching at x = ±a/2 (hysteresis): the cycle has durations ln 3 / w each, for every a > 0."""
-    import orbits
-
-    s = orbits.HybridSystem((state,), {"a": 1.0}, name="relay1", **options)
-    x, a = s.states[0], s.params.a
-    s.add_mode("up", [w * (-x + a)])
-    s.add_mode("down", [w * (-x - a)])
-    s.add_event("hi", x - a / 2, +1)
-    s.add_event("lo", x + a / 2, -1)
-    s.add_transition("up", "hi", "down")
-    s.add_transition("down", "lo", "up")
-    return s
 
 
 SIG = [("up", "hi"), ("down", "lo")]

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import orbits
+from helpers import relay1
 from orbits.cli import main
 
 
@@ -220,19 +221,6 @@ def test_5_the_command_line_saves_the_partial_branch_and_exits_130(tmp_path, mon
 
 
 # ---------------------------------------------------------------------- found by the probe run (tests/probes.py)
-def relay1():
-    """ẋ = −x ± a switching at x = ±a/2: durations ln 3 each (for every a > 0)."""
-    s = orbits.HybridSystem(("x",), {"a": 1.0}, name="relay1")
-    x, a = s.states[0], s.params.a
-    s.add_mode("up", [-x + a])
-    s.add_mode("down", [-x - a])
-    s.add_event("hi", x - a / 2, +1)
-    s.add_event("lo", x + a / 2, -1)
-    s.add_transition("up", "hi", "down")
-    s.add_transition("down", "lo", "up")
-    return s
-
-
 SIG = [("up", "hi"), ("down", "lo")]
 
 
@@ -304,3 +292,16 @@ def test_probed_command_lines_are_one_line_and_exit_2(argv, message, capsys):
         code = exc.code
     assert code == 2
     assert message in one_line(capsys)
+
+
+def test_a_start_on_a_centre_is_named_a_centre_not_a_traceback():
+    """ẋ = v, v̇ = −x: every start is periodic. The early Newton try of find_orbit collapsed onto the rest point
+    there and raised a bare ValueError (probe find-42); the motion is now reported as a centre."""
+    s = orbits.HybridSystem(("x", "v"), {"k": 1.0}, name="centre")
+    x, v = s.states
+    s.add_mode("m", [v, -s.params.k * x])
+    s.add_event("cross", x, +1)
+    s.add_transition("m", "cross", "m")
+    with pytest.raises(orbits.NoCycleFound) as caught:
+        orbits.find_orbit(s, x0=[0.0, 1.0], mode="m")
+    assert caught.value.status == "centre" and "\n" not in str(caught.value)

@@ -18,6 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import orbits
+from helpers import relay1
 from orbits.cli import main
 
 EXAMPLES = 2500 if os.environ.get("ORBITS_FUZZ") == "long" else 50
@@ -100,18 +101,6 @@ def test_the_guard_of_the_fuzz_holds(argv, capsys):
 LN3 = math.log(3.0)
 SIG = [("up", "hi"), ("down", "lo")]
 NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-10, 10), st.integers(-3, 3))
-
-
-def relay1():
-    s = orbits.HybridSystem(("x",), {"a": 1.0}, name="relay1")
-    x, a = s.states[0], s.params.a
-    s.add_mode("up", [-x + a])
-    s.add_mode("down", [-x - a])
-    s.add_event("hi", x - a / 2, +1)
-    s.add_event("lo", x + a / 2, -1)
-    s.add_transition("up", "hi", "down")
-    s.add_transition("down", "lo", "up")
-    return s
 
 
 RELAY = relay1()

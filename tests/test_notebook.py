@@ -9,6 +9,7 @@ import re
 import pytest
 
 import orbits
+from helpers import relay1
 from orbits.models.belt import coulomb_belt
 
 
@@ -57,13 +58,6 @@ def test_a_census_shows_what_it_searched_and_found(belt):
 
 
 def test_text_from_the_model_is_escaped():
-    s = orbits.HybridSystem(("x",), {"a": 1.0}, name="<b>bold</b>")
-    x, a = s.states[0], s.params.a
-    s.add_mode("up", [-x + a])
-    s.add_mode("down", [-x - a])
-    s.add_event("hi", x - a / 2, +1)
-    s.add_event("lo", x + a / 2, -1)
-    s.add_transition("up", "hi", "down")
-    s.add_transition("down", "lo", "up")
+    s = relay1(name="<b>bold</b>")
     page = orbits.find_orbit(s, x0=[0.0], mode="up")._repr_html_()
     assert "<b>bold</b>" not in page and "&lt;b&gt;bold&lt;/b&gt;" in page
