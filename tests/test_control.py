@@ -38,7 +38,7 @@ def test_the_relay_around_a_type_1_plant_against_astroms_half_period_condition()
     h = brentq(lambda h: half_period_condition(A3, B3, C3, h), 1.5, 3.0, xtol=1e-15)
     assert orbit.period == pytest.approx(2 * h, rel=1e-11)
     assert orbit.is_stable
-    check = orbits.describing_function_check(H, "relay", d=1.0)
+    check = orbits.describing_function_check(H, "relay", d=1.0, starts=16)
     row = check.frame.iloc[0]
     assert len(check.frame) == 1 and row.verdict == "confirmed"
     # python-control's refinement of the intersection (scipy.optimize.minimize) reaches about 3e-6
@@ -76,7 +76,7 @@ def test_the_describing_function_misses_the_cycle_of_a_first_order_loop():
     H = control.tf([1], [1, 1])
     w = np.logspace(-3, 3, 10_000)
     assert np.all((1 / (1j * w + 1)).real > 0)
-    check = orbits.describing_function_check(H, "relay_hysteresis", d=1.0, eps=0.5)
+    check = orbits.describing_function_check(H, "relay_hysteresis", d=1.0, eps=0.5, starts=16)
     assert list(check.frame.verdict) == ["DF missed a cycle"]
     period = check.frame.period[0]
     assert period == pytest.approx(2 * np.log(3.0), rel=1e-12)
@@ -89,7 +89,7 @@ def test_a_wide_hysteresis_around_a_second_order_plant_is_predicted_at_the_band_
     −3√3/8 = −0.65) at Re ≈ −0.014, at an amplitude just past ε: found only because the amplitudes crowd there.
     The cycle is confirmed, the describing function 6 % off in period."""
     H = control.tf([1], [1, 2, 1])
-    check = orbits.describing_function_check(H, "relay_hysteresis", d=1.0, eps=0.6)
+    check = orbits.describing_function_check(H, "relay_hysteresis", d=1.0, eps=0.6, starts=16)
     assert list(check.frame.verdict) == ["confirmed"]
     A2, B2 = np.array([[0.0, 1.0], [-1.0, -2.0]]), np.array([0.0, 1.0])
     assert check.frame.period[0] == pytest.approx(hysteresis_relay_period(A2, B2, 1.0, 0.6), rel=1e-9)

@@ -51,6 +51,7 @@ def test_general_element_of_shen_and_wang():
     assert not continuous.sliding_modes and {"up", "down"} <= set(continuous.events)
 
 
+@pytest.mark.filterwarnings("ignore:Badly conditioned filter coefficients")  # scipy, on the leading zero of num
 @pytest.mark.parametrize("num, den", [([1.0], [1, 3, 3, 1]), ([2.0, 1.0], [1, 2, 5, 4]), ([0, 1.0], [1.0, 2.0, 1.0]),
                                       ([1.0, -3.0], [2.0, 0.0, 1.0, 0.5])])
 def test_the_plant_realisation_is_scipys_controller_canonical_form(num, den):
