@@ -100,7 +100,7 @@ def section_loops(out: Path, quick: bool) -> list[str]:
         lines.append(f"| {r['loop']} | {number(r['df_period'], '.6g')} | {number(r['period'], '.10g')} | "
                      f"{number(r['period_error'], '+.2%')} | {number(r['df_amplitude'], '.4g')} | "
                      f"{number(r['amplitude'], '.4g')} | {r['is_stable']} | {r['verdict']} |")
-    lines += ["", "![Nyquist curves](nyquist.png)", ""]
+    lines += ["", "Figure nyquist.png: each loop's Nyquist curve, −1/N(A), the predictions and the exact cycles.", ""]
     ref = brentq(lambda h: half_period_condition(ct.tf([1.0], [1.0, 3.0, 2.0, 0.0]), h), 1.5, 3.0, xtol=1e-15)
     pd.DataFrame([{"half_period": ref, "period": 2 * ref}]).to_csv(out / "astrom.csv", index=False)
     return lines + [f"Åström's half-period condition for the relay around 1/(s(s+1)(s+2)): T = 2h = {2 * ref:.12f}.", ""]
@@ -133,7 +133,7 @@ def section_sweep(out: Path, quick: bool) -> list[str]:
             f"{len(table)} exact cycles, one at every ε. The describing function predicts them for ε < 2/π only "
             f"(its error growing with ε); it misses the {len(missed)} at ε > 2/π"
             + (f" (ε = {', '.join(f'{e:.3g}' for e in missed['eps'])})" if len(missed) else "") + ".", "",
-            "![sweep](hysteresis_sweep.png)", ""]
+            "Figure hysteresis_sweep.png: the periods and the describing function's error against ε.", ""]
 
 
 def sections(out: Path, quick: bool) -> list[str]:
