@@ -19,9 +19,11 @@ The loops, textbook ones:
   describing function predicts no cycle; but the output crosses ∓ε on its way to ∓d in each mode, so the relay
   switches for ever, with half-period ln((d+ε)/(d−ε)) in closed form;
 - the relay with hysteresis around 1/(s+1)², swept in ε: how the error of the prediction grows with the band;
-- the saturation around 10/(s(s+1)(s+2)) (linearly unstable: the cycle bounds the growth), the dead-zone around
-  the same plant (an unstable cycle separating decay from growth), and the backlash around 4/(s(s+1)) (the play
-  in a position loop).
+- the saturation around 10/(s(s+1)(s+2)) (linearly unstable: the cycle bounds the growth) and around the
+  conditionally stable 2(s+1)²/s³ (the linear loop is stable for gains above 1/4 of this one, Routh–Hurwitz, so the
+  saturation's falling gain makes large motions diverge: an unstable cycle bounds the region of attraction), the
+  dead-zone around 1/(s(s+1)(s+2)) (an unstable cycle separating decay from growth), and the backlash around
+  4/(s(s+1)) (the play in a position loop).
 
 A prediction with no cycle near it is "wrong about existence" within the census's search (stated in the tables),
 not proven absent.
@@ -46,6 +48,8 @@ LOOPS = (
     ("relay, 1/(s(s+1)(s+2))", ([1.0], [1.0, 3.0, 2.0, 0.0]), "relay", {"d": 1.0}),
     ("relay with hysteresis, 1/(s+1)", ([1.0], [1.0, 1.0]), "relay_hysteresis", {"d": 1.0, "eps": 0.5}),
     ("saturation, 10/(s(s+1)(s+2))", ([10.0], [1.0, 3.0, 2.0, 0.0]), "saturation", {"limit": 1.0, "k": 1.0}),
+    ("saturation, conditionally stable 2(s+1)²/s³", ([2.0, 4.0, 2.0], [1.0, 0.0, 0.0, 0.0]), "saturation",
+     {"limit": 1.0, "k": 1.0}),
     ("dead-zone, 1/(s(s+1)(s+2))", ([1.0], [1.0, 3.0, 2.0, 0.0]), "deadzone", {"delta": 0.2, "k": 10.0}),
     ("backlash, 4/(s(s+1))", ([4.0], [1.0, 1.0, 0.0]), "backlash", {"b": 0.4}),
 )
@@ -86,10 +90,12 @@ def section_loops(out: Path, quick: bool) -> list[str]:
                                    f"reverse {searched['reverse']}, {searched['seeds']} seeds"})
     table = pd.DataFrame(rows)
     table.to_csv(out / "loops.csv", index=False)
-    fig, axes = plt.subplots(2, 3, figsize=(13, 8))
+    fig, axes = plt.subplots(2, 4, figsize=(17, 8))
     for ax, (label, check) in zip(axes.ravel(), checks):
         check.plot(ax=ax)
         ax.set_title(label, fontsize=9)
+    for ax in axes.ravel()[len(checks):]:
+        ax.set_visible(False)
     finish(fig, out / "nyquist.png")
     lines = ["## The loops", "", "| loop | DF period | exact period | error | DF amplitude | exact amplitude | stable | "
              "verdict |", "|---|---|---|---|---|---|---|---|"]
@@ -163,11 +169,12 @@ def claims(out: Path) -> list[tuple[str, str, str]]:
                  and abs(first["period"].iloc[0] - closed) <= 1e-10 * closed else "NOT confirmed"))
     confirmed = loops[loops["verdict"] == "confirmed"]
     rows.append(("Where it is right about existence, the describing function is off by a few per cent in period and "
-                 "amplitude (harmonic balance keeps the fundamental only).",
+                 "up to some ten per cent in amplitude (harmonic balance keeps the fundamental only).",
                  f"{len(confirmed)} confirmed predictions; period errors "
                  + ", ".join(f"{e:+.2%}" for e in confirmed["period_error"]) + "; amplitude errors "
                  + ", ".join(f"{e:+.2%}" for e in confirmed["amplitude_error"]),
-                 "confirmed" if len(confirmed) and confirmed["period_error"].abs().max() < 0.1 else "NOT confirmed"))
+                 "confirmed" if len(confirmed) and confirmed["period_error"].abs().max() < 0.1
+                 and confirmed["amplitude_error"].abs().max() < 0.2 else "NOT confirmed"))
     wrong = loops[loops["verdict"] == "DF wrong about existence"]
     rows.append(("Some predictions have no exact cycle behind them (within the census's stated search).",
                  "; ".join(f"{r['loop']}: predicted period {r['df_period']:.5g}, amplitude {r['df_amplitude']:.4g}, "
