@@ -84,6 +84,7 @@ def test_the_describing_function_misses_the_cycle_of_a_first_order_loop():
     assert check.frame.is_stable[0]
 
 
+@pytest.mark.slow  # a few seconds: the slow tier
 def test_a_wide_hysteresis_around_a_second_order_plant_is_predicted_at_the_band_edge():
     """Around 1/(s+1)² with ε = 0.6 the line Im = −πε/4 = −0.471 meets the Nyquist curve (whose lowest point is
     −3√3/8 = −0.65) at Re ≈ −0.014, at an amplitude just past ε: found only because the amplitudes crowd there.

@@ -199,6 +199,7 @@ def test_a_stopped_branch_is_never_called_an_end_of_existence():
 
 
 # ---------------------------------------------------------------------- 4c: two attractors
+@pytest.mark.slow  # a few seconds: the slow tier
 @pytest.mark.parametrize("P, D, n, n_tilt, both", [(2.0, 0.2, 16, 4, True), (3.0, 0.2, 8, 0, False)])
 def test_census_basin_fractions_against_scipy(P, D, n, n_tilt, both):
     census, box, row = study.basin_census(P, D, n, n_tilt)

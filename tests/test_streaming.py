@@ -46,6 +46,7 @@ def peak_bytes(call) -> int:
         tracemalloc.stop()
 
 
+@pytest.mark.slow  # a few seconds: the slow tier
 def test_streaming_memory_does_not_grow_with_the_branch(start, tmp_path):
     def run(n, stream):
         settings = orbits.Continuation(ds=0.002, ds_max=0.002, max_points=n, progress=False)
