@@ -58,8 +58,11 @@ def test_streaming_memory_does_not_grow_with_the_branch(start, tmp_path):
     run(20, True)()  # Functions built before anything is measured
     small, large = peak_bytes(run(150, True)), peak_bytes(run(600, True))
     held_small, held_large = peak_bytes(run(150, False)), peak_bytes(run(600, False))
-    assert held_large > 3 * held_small  # in memory the branch grows with its points ...
-    assert large < 1.5 * small  # ... streamed, it does not
+    assert held_large > 3 * held_small  # in memory the branch grows with its points (about 2 kB each) ...
+    # ... streamed, 450 more points cost less than a quarter as much: what grows is the file's 8-byte index and
+    # interpreter caches that stop growing after a few thousand points (100,000 streamed points peak at 3.6 MB in
+    # benchmarks/bench_memory.py, against 205 MB held)
+    assert large - small < 0.25 * (held_large - held_small)
 
 
 def test_an_interrupted_stream_is_a_readable_partial_file(start, tmp_path):
