@@ -198,7 +198,11 @@ def scratch() -> Path:
 
 def write(name: str, content: str | bytes | None) -> Path:
     """``content`` in a scratch file ``name`` (None: ``name`` made a folder)."""
-    target = scratch() / name
+    return put(scratch() / name, content)
+
+
+def put(target: Path, content: str | bytes | None) -> Path:
+    """``content`` written to ``target`` (None: ``target`` made a folder)."""
     if content is None:
         target.mkdir(exist_ok=True)
     elif isinstance(content, bytes):
@@ -1109,13 +1113,7 @@ def prepare_cli() -> None:
     MODELS.mkdir(parents=True, exist_ok=True)
     (CLI_DIR / TAKEN).mkdir(exist_ok=True)
     for name, content in MODEL_FILES.items():
-        target = MODELS / name
-        if content is None:
-            target.mkdir(exist_ok=True)
-        elif isinstance(content, bytes):
-            target.write_bytes(content)
-        else:
-            target.write_text(content)
+        put(MODELS / name, content)
     for argv in CLI_SETUP:
         done = subprocess.run([str(ORBITS), *argv], capture_output=True, text=True, cwd=CLI_DIR, timeout=120)
         if done.returncode != 0:
