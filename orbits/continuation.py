@@ -175,25 +175,36 @@ def continuation(orbit: Orbit, parameter: str, bounds: tuple[float, float], *, s
     if not isinstance(orbit, Orbit):
         raise ModelError(f"continuation starts from an Orbit (find_orbit) or a MapCycle, not {type(orbit).__name__}")
     settings = Continuation.of(settings, options)
-    solver = checked_solver(solver)
+    family, start = orbit_family(orbit, parameter, bounds, settings)
+    return run_both(family, start, settings, direction, checked_solver(solver), user_events(events), Branch)
+
+
+def orbit_family(orbit: Orbit, parameter: str, bounds: tuple[float, float],
+                 settings: Continuation) -> tuple[OrbitFamily, BranchPoint]:
+    """The curve of ``orbit``'s signature in ``parameter`` within ``bounds``, and its first point (``orbit``
+    corrected onto it)."""
     system = orbit.system
     index = system.params.index(parameter)
     lo, hi = interval(bounds, orbit.p[index], parameter)
     family = OrbitFamily(system, orbit.signature, index, orbit.p, settings.samples,
                          nodes_for(system, orbit.signature, orbit.durations, orbit.p), (lo, hi))
-    start = family.point(family.corrected(family.u_from(orbit.states, orbit.durations, orbit.p)))
-    return run_both(family, start, settings, direction, solver, user_events(events), Branch)
+    return family, family.point(family.corrected(family.u_from(orbit.states, orbit.durations, orbit.p)))
+
+
+def directions(direction) -> tuple[int, ...]:
+    """The runs ``direction`` asks for: (+1, −1) for ``"both"``, (+1,) for +1 or ``"+"``, (−1,) for −1 or ``"-"``."""
+    known = {"both": (+1, -1), 1: (+1,), -1: (-1,), "+": (+1,), "-": (-1,)}
+    dirs = next((d for k, d in known.items() if type(k) is type(direction) and k == direction), None)
+    if dirs is None:
+        raise ModelError(f"direction must be 'both', +1 or -1, got {direction!r}")
+    return dirs
 
 
 def run_both(problem: Problem, start: BranchPoint, settings: Continuation, direction, solver: Shooting, user_tests,
              build: Callable, *extra) -> Branch:
     """Run the driver from ``start`` in the ``direction``s asked for and join the runs into one result,
     ``build(system, parameter, points, events, stops, *extra)`` (see :func:`drive`)."""
-    known = {"both": (+1, -1), 1: (+1,), -1: (-1,), "+": (+1,), "-": (-1,)}
-    dirs = next((d for k, d in known.items() if type(k) is type(direction) and k == direction), None)
-    if dirs is None:
-        raise ModelError(f"direction must be 'both', +1 or -1, got {direction!r}")
-    return drive([(d, problem, start) for d in dirs], settings, solver, user_tests, build, extra)
+    return drive([(d, problem, start) for d in directions(direction)], settings, solver, user_tests, build, extra)
 
 
 def drive(legs: list, settings: Continuation, solver: Shooting, user_tests, build: Callable, extra: tuple = (),

@@ -24,15 +24,13 @@ from collections.abc import Callable, Iterator, Mapping
 from itertools import chain, islice
 
 from .branch import Branch, BranchEvent, BranchPoint
-from .continuation import Continuation, checked_solver
+from .continuation import Continuation, checked_solver, directions, orbit_family
 from .driver import ContIterable
 from .errors import Interrupted, ModelError
 from .events import user_events
 from .files import check_fingerprint, check_writable, result_path
 from .orbit import Orbit
-from .problems import OrbitFamily
-from .settings import interval
-from .shooting import Shooting, nodes_for
+from .shooting import Shooting
 from .stops import Stop
 from .system import HybridSystem
 
@@ -70,17 +68,10 @@ def stream_branch(orbit: Orbit, parameter: str, path: str | os.PathLike, bounds:
         raise ModelError(f"stream_branch starts from an Orbit (find_orbit), not {type(orbit).__name__}")
     settings = Continuation.of(settings, options)
     system = orbit.system
-    index = system.params.index(parameter)
-    lo, hi = interval(bounds, orbit.p[index], parameter)
-    dirs = {"both": (1, -1), 1: (1,), -1: (-1,), "+": (1,), "-": (-1,)}.get(direction) if isinstance(
-        direction, (str, int)) else None
-    if dirs is None:
-        raise ModelError(f"direction must be 'both', +1 or -1, got {direction!r}")
+    dirs = directions(direction)
+    family, start = orbit_family(orbit, parameter, bounds, settings)
     target = result_path(path, ".jsonl")
     check_writable(target)
-    family = OrbitFamily(system, orbit.signature, index, orbit.p, settings.samples,
-                         nodes_for(system, orbit.signature, orbit.durations, orbit.p), (lo, hi))
-    start = family.point(family.corrected(family.u_from(orbit.states, orbit.durations, orbit.p)))
     solver, tests = checked_solver(solver), user_events(events)
     header = {"format": FORMAT, "system": system.name, "fingerprint": system.fingerprint(), "parameter": parameter}
     with open(target, "w", encoding="utf-8") as f:
